@@ -1,0 +1,613 @@
+//! The roughness grid: one implementation behind every owner of cell memory.
+
+use core::fmt;
+
+use glam::{Affine3A, Vec3A};
+
+use crate::cell::CellState;
+use crate::config::{Config, ConfigError};
+use crate::frames::{Extrinsics, Pose};
+use crate::geometry::GridGeometry;
+use crate::ingest::{IngestError, IngestStats};
+use crate::stats;
+use crate::welford::{Accumulator, Welford};
+
+/// Points whose map-frame elevation is further than this from the map origin (metres)
+/// are counted out of grid. Nothing a ground vehicle drives on is 10 km above or below
+/// its local map origin, while a corrupt 1e30 elevation would otherwise turn a cell's
+/// M2 into infinity.
+pub const ELEVATION_LIMIT_M: f32 = 1.0e4;
+
+/// Memory that holds a grid's cells. Implemented for fixed-size arrays (owned grids,
+/// [`RiGrid`]) and for `&mut [A]` (a caller's buffer, [`GridView`]); a front end may
+/// implement it for its own buffer type (a `Vec`, C memory).
+pub trait CellStorage {
+    /// The accumulator in each cell.
+    type Cell: Accumulator;
+    /// All cells, in physical order.
+    fn cells(&self) -> &[Self::Cell];
+    /// All cells, in physical order, mutably.
+    fn cells_mut(&mut self) -> &mut [Self::Cell];
+}
+
+impl<A: Accumulator, const COLS: usize, const ROWS: usize> CellStorage for [[A; COLS]; ROWS] {
+    type Cell = A;
+    fn cells(&self) -> &[A] {
+        self.as_flattened()
+    }
+    fn cells_mut(&mut self) -> &mut [A] {
+        self.as_flattened_mut()
+    }
+}
+
+impl<A: Accumulator> CellStorage for &mut [A] {
+    type Cell = A;
+    fn cells(&self) -> &[A] {
+        self
+    }
+    fn cells_mut(&mut self) -> &mut [A] {
+        self
+    }
+}
+
+/// A roughness grid over any cell storage. Use the aliases: [`RiGrid`] owns its cells
+/// in a fixed-size array (`const fn new`, fits in a `static`), [`GridView`] works in a
+/// caller's slice.
+///
+/// The grid can *roll*: [`Grid::scroll`] and [`Grid::follow`] move it over the map by
+/// whole cells, clearing only the cells that come into view. Internally the cells form
+/// a ring buffer; every public index is a logical `(col, row)` with (0, 0) at the
+/// grid's origin corner, and flat outputs are logical row-major.
+#[derive(Clone, Debug)]
+pub struct Grid<S: CellStorage> {
+    cells: S,
+    config: Config,
+    geometry: GridGeometry,
+    extrinsics: Extrinsics,
+    pose: Pose,
+    /// `pose ∘ extrinsics`, composed once per pose change instead of per point.
+    sensor_to_map: Affine3A,
+    /// Physical (col, row) of logical cell (0, 0).
+    ring: [u32; 2],
+}
+
+/// A grid owning `COLS × ROWS` cells inline.
+pub type RiGrid<const COLS: usize, const ROWS: usize, A = Welford> = Grid<[[A; COLS]; ROWS]>;
+
+/// A grid over a caller's cell buffer (C ABI, wasm, runtime-sized maps).
+pub type GridView<'a, A = Welford> = Grid<&'a mut [A]>;
+
+/// Why a read-out was refused (nothing was written).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ReadoutError {
+    /// The output buffer holds fewer elements than the grid has cells.
+    BufferTooSmall {
+        /// Elements needed (`cols × rows`).
+        needed: usize,
+        /// Elements given.
+        got: usize,
+    },
+    /// `(col, row)` is outside the grid.
+    OutsideGrid,
+    /// The cell is empty or has fewer than `min_points` points.
+    NotValid,
+    /// A probability or confidence outside (0, 1).
+    Probability,
+}
+
+impl fmt::Display for ReadoutError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match *self {
+            ReadoutError::BufferTooSmall { needed, got } => {
+                write!(f, "output buffer holds {got} elements, {needed} needed")
+            }
+            ReadoutError::OutsideGrid => f.write_str("cell index outside the grid"),
+            ReadoutError::NotValid => f.write_str("cell has fewer than min_points points"),
+            ReadoutError::Probability => f.write_str("probability must be in (0, 1)"),
+        }
+    }
+}
+
+impl core::error::Error for ReadoutError {}
+
+/// One entry of [`Grid::roughest`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RoughCell {
+    /// Column (map x).
+    pub col: u32,
+    /// Row (map y).
+    pub row: u32,
+    /// Roughness index.
+    pub ri: f32,
+    /// Points in the cell.
+    pub n: u32,
+}
+
+/// Counts over a whole grid, from [`Grid::summary`].
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct GridSummary {
+    /// Cells with no point.
+    pub empty: u32,
+    /// Cells with fewer than `min_points` points.
+    pub too_few: u32,
+    /// Valid cells.
+    pub valid: u32,
+    /// Largest RI over valid cells, `None` if there are none.
+    pub max_ri: Option<f32>,
+    /// Mean RI over valid cells, `None` if there are none.
+    pub mean_ri: Option<f32>,
+}
+
+impl<A: Accumulator, const COLS: usize, const ROWS: usize> Grid<[[A; COLS]; ROWS]> {
+    /// An empty grid of `COLS × ROWS` cells of `config.cell_size_m`, cell (0, 0) having
+    /// its corner at map `origin_m`. Identity extrinsics and pose.
+    ///
+    /// `const`, so a grid can live in a `static` on a microcontroller.
+    pub const fn new(config: Config, origin_m: [f32; 2]) -> Result<Self, ConfigError> {
+        if COLS > u32::MAX as usize || ROWS > u32::MAX as usize {
+            return Err(ConfigError::Dimensions);
+        }
+        if let Err(e) = config.validate() {
+            return Err(e);
+        }
+        let geometry =
+            match GridGeometry::new(COLS as u32, ROWS as u32, config.cell_size_m, origin_m) {
+                Ok(g) => g,
+                Err(e) => return Err(e),
+            };
+        Ok(Self {
+            cells: [[A::EMPTY; COLS]; ROWS],
+            config,
+            geometry,
+            extrinsics: Extrinsics::IDENTITY,
+            pose: Pose::IDENTITY,
+            sensor_to_map: Affine3A::IDENTITY,
+            ring: [0, 0],
+        })
+    }
+}
+
+impl<S: CellStorage> Grid<S> {
+    /// A grid of `cols × rows` cells in `storage`, which must hold exactly that many;
+    /// every cell is reset to empty. Identity extrinsics and pose.
+    pub fn with_storage(
+        mut storage: S,
+        cols: u32,
+        rows: u32,
+        config: Config,
+        origin_m: [f32; 2],
+    ) -> Result<Self, ConfigError> {
+        config.validate()?;
+        let geometry = GridGeometry::new(cols, rows, config.cell_size_m, origin_m)?;
+        if storage.cells().len() != geometry.cell_count() {
+            return Err(ConfigError::CellBuffer);
+        }
+        storage.cells_mut().fill(S::Cell::EMPTY);
+        Ok(Self {
+            cells: storage,
+            config,
+            geometry,
+            extrinsics: Extrinsics::IDENTITY,
+            pose: Pose::IDENTITY,
+            sensor_to_map: Affine3A::IDENTITY,
+            ring: [0, 0],
+        })
+    }
+
+    /// The method parameters.
+    pub const fn config(&self) -> &Config {
+        &self.config
+    }
+
+    /// Where the grid lies in the map.
+    pub const fn geometry(&self) -> &GridGeometry {
+        &self.geometry
+    }
+
+    /// Sensor → vehicle transform.
+    pub const fn extrinsics(&self) -> &Extrinsics {
+        &self.extrinsics
+    }
+
+    /// Vehicle → map transform.
+    pub const fn pose(&self) -> &Pose {
+        &self.pose
+    }
+
+    /// Changes clearance and `min_points` (a read-out setting: accumulated points stay).
+    /// The cell size cannot change without re-binning; it must equal the current one.
+    pub fn set_config(&mut self, config: Config) -> Result<(), ConfigError> {
+        config.validate()?;
+        if config.cell_size_m != self.config.cell_size_m {
+            return Err(ConfigError::CellSize);
+        }
+        self.config = config;
+        Ok(())
+    }
+
+    /// Sets the sensor → vehicle transform for the following ingests.
+    pub fn set_extrinsics(&mut self, extrinsics: Extrinsics) {
+        self.extrinsics = extrinsics;
+        self.sensor_to_map = *self.pose.affine() * *extrinsics.affine();
+    }
+
+    /// Sets the vehicle → map transform for the following ingests.
+    pub fn set_pose(&mut self, pose: Pose) {
+        self.pose = pose;
+        self.sensor_to_map = *pose.affine() * *self.extrinsics.affine();
+    }
+
+    /// Empties every cell (an ego grid does this once per frame).
+    pub fn clear(&mut self) {
+        self.cells.cells_mut().fill(S::Cell::EMPTY);
+    }
+
+    /// Physical storage index of logical cell `(col, row)`; both must be in range.
+    #[inline]
+    fn physical_index(&self, col: u32, row: u32) -> usize {
+        let cols = self.geometry.cols() as usize;
+        let rows = self.geometry.rows() as usize;
+        let mut c = col as usize + self.ring[0] as usize;
+        if c >= cols {
+            c -= cols;
+        }
+        let mut r = row as usize + self.ring[1] as usize;
+        if r >= rows {
+            r -= rows;
+        }
+        r * cols + c
+    }
+
+    /// The accumulator of logical cell `(col, row)`.
+    pub fn accumulator(&self, col: u32, row: u32) -> Option<&S::Cell> {
+        self.geometry.index(col, row)?;
+        self.cells.cells().get(self.physical_index(col, row))
+    }
+
+    /// Adds points given in the sensor frame; the core of every ingest form.
+    ///
+    /// Each point is transformed by `pose ∘ extrinsics`; non-finite points, points
+    /// outside the grid or beyond [`ELEVATION_LIMIT_M`] are counted and skipped.
+    pub fn ingest_points<I>(&mut self, points_sensor_m: I) -> IngestStats
+    where
+        I: IntoIterator<Item = [f32; 3]>,
+    {
+        let mut stats = IngestStats::default();
+        let transform = self.sensor_to_map;
+        for [x, y, z] in points_sensor_m {
+            stats.points_in += 1;
+            if !(x.is_finite() && y.is_finite() && z.is_finite()) {
+                stats.non_finite += 1;
+                continue;
+            }
+            let p = transform.transform_point3a(Vec3A::new(x, y, z));
+            // A finite but huge input can overflow in the transform; its x, y are then
+            // outside the grid, and a huge z is beyond the elevation limit.
+            if !(p.z.abs() <= ELEVATION_LIMIT_M) {
+                stats.out_of_grid += 1;
+                continue;
+            }
+            let Some((col, row)) = self.geometry.cell_of(p.x, p.y) else {
+                stats.out_of_grid += 1;
+                continue;
+            };
+            let index = self.physical_index(col, row);
+            match self
+                .cells
+                .cells_mut()
+                .get_mut(index)
+                .map(|c| c.push_point(p))
+            {
+                Some(true) => stats.accepted += 1,
+                Some(false) => stats.cell_full += 1,
+                // Cannot happen (index checked by `cell_of`); counted, never a panic.
+                None => stats.out_of_grid += 1,
+            }
+        }
+        stats
+    }
+
+    /// Adds interleaved `[x0, y0, z0, x1, …]` sensor-frame points (metres).
+    pub fn ingest_xyz(&mut self, xyz_m: &[f32]) -> Result<IngestStats, IngestError> {
+        if xyz_m.len() % 3 != 0 {
+            return Err(IngestError::NotMultipleOf3 { len: xyz_m.len() });
+        }
+        Ok(self.ingest_points(xyz_m.chunks_exact(3).map(|p| [p[0], p[1], p[2]])))
+    }
+
+    /// Adds planar sensor-frame points (metres), e.g. the SR4000's x, y, z images.
+    pub fn ingest_planar(
+        &mut self,
+        x_m: &[f32],
+        y_m: &[f32],
+        z_m: &[f32],
+    ) -> Result<IngestStats, IngestError> {
+        if x_m.len() != y_m.len() || y_m.len() != z_m.len() {
+            return Err(IngestError::LengthMismatch {
+                x: x_m.len(),
+                y: y_m.len(),
+                z: z_m.len(),
+            });
+        }
+        let points = x_m.iter().zip(y_m).zip(z_m).map(|((&x, &y), &z)| [x, y, z]);
+        Ok(self.ingest_points(points))
+    }
+
+    /// Adds `n` points whose x, y, z are native-endian `f32`s found every
+    /// `stride_bytes` bytes in three byte buffers — the form the C ABI exposes so that
+    /// planar (stride 4), interleaved xyz (stride 12) and PCL `PointXYZ` (stride 16)
+    /// buffers all pass without copying. The three buffers may be the same memory.
+    /// Each must hold at least `(n − 1) × stride_bytes + 4` bytes.
+    pub fn ingest_strided(
+        &mut self,
+        x: &[u8],
+        y: &[u8],
+        z: &[u8],
+        n: usize,
+        stride_bytes: usize,
+    ) -> Result<IngestStats, IngestError> {
+        if stride_bytes < 4 {
+            return Err(IngestError::StrideTooSmall { stride_bytes });
+        }
+        if n == 0 {
+            return Ok(IngestStats::default());
+        }
+        let needed_bytes = (n - 1)
+            .checked_mul(stride_bytes)
+            .and_then(|v| v.checked_add(4))
+            .unwrap_or(usize::MAX);
+        let got_bytes = x.len().min(y.len()).min(z.len());
+        if got_bytes < needed_bytes {
+            return Err(IngestError::BufferTooShort {
+                needed_bytes,
+                got_bytes,
+            });
+        }
+        let read = |buf: &[u8], i: usize| -> f32 {
+            // In bounds by the check above; a miss would read as NaN and be counted.
+            buf.get(i * stride_bytes..)
+                .and_then(|b| b.first_chunk::<4>())
+                .map_or(f32::NAN, |b| f32::from_ne_bytes(*b))
+        };
+        Ok(self.ingest_points((0..n).map(|i| [read(x, i), read(y, i), read(z, i)])))
+    }
+
+    /// The state of logical cell `(col, row)`; `None` outside the grid.
+    pub fn cell(&self, col: u32, row: u32) -> Option<CellState> {
+        self.accumulator(col, row)
+            .map(|a| CellState::from_accumulator(a, &self.config))
+    }
+
+    /// Every cell's state in logical row-major order.
+    pub fn states(&self) -> impl Iterator<Item = CellState> + '_ {
+        let cols = self.geometry.cols();
+        let rows = self.geometry.rows();
+        (0..rows).flat_map(move |row| {
+            (0..cols).map(move |col| self.cell(col, row).unwrap_or(CellState::Empty))
+        })
+    }
+
+    /// Writes one value per cell, logical row-major, into `out[..cols × rows]`.
+    fn write_with<T>(
+        &self,
+        out: &mut [T],
+        value: impl Fn(CellState) -> T,
+    ) -> Result<usize, ReadoutError> {
+        let needed = self.geometry.cell_count();
+        let Some(out) = out.get_mut(..needed) else {
+            return Err(ReadoutError::BufferTooSmall {
+                needed,
+                got: out.len(),
+            });
+        };
+        for (slot, state) in out.iter_mut().zip(self.states()) {
+            *slot = value(state);
+        }
+        Ok(needed)
+    }
+
+    /// RI per cell (NaN where not valid). Returns the number of values written.
+    pub fn write_ri(&self, out: &mut [f32]) -> Result<usize, ReadoutError> {
+        self.write_with(out, |s| s.ri().unwrap_or(f32::NAN))
+    }
+
+    /// Point count per cell.
+    pub fn write_counts(&self, out: &mut [u32]) -> Result<usize, ReadoutError> {
+        self.write_with(out, |s| s.count())
+    }
+
+    /// Mean elevation per cell (metres; NaN where not valid).
+    pub fn write_mean_m(&self, out: &mut [f32]) -> Result<usize, ReadoutError> {
+        self.write_with(out, |s| match s {
+            CellState::Valid { mean_m, .. } => mean_m,
+            _ => f32::NAN,
+        })
+    }
+
+    /// Elevation standard deviation per cell (metres; NaN where not valid).
+    pub fn write_std_m(&self, out: &mut [f32]) -> Result<usize, ReadoutError> {
+        self.write_with(out, |s| match s {
+            CellState::Valid { std_m, .. } => std_m,
+            _ => f32::NAN,
+        })
+    }
+
+    /// [`crate::CellKind`] code per cell (0 empty, 1 too few, 2 valid).
+    pub fn write_states(&self, out: &mut [u8]) -> Result<usize, ReadoutError> {
+        self.write_with(out, |s| s.kind() as u8)
+    }
+
+    fn valid_cell(&self, col: u32, row: u32) -> Result<(f32, u32), ReadoutError> {
+        match self.cell(col, row) {
+            None => Err(ReadoutError::OutsideGrid),
+            Some(CellState::Valid { std_m, n, .. }) => Ok((std_m, n)),
+            Some(_) => Err(ReadoutError::NotValid),
+        }
+    }
+
+    /// Probabilistic maximum step height (metres): the width of the central
+    /// `probability` band of the cell's elevations, `2 · z((1 + p) / 2) · σ`
+    /// (3.92 σ for p = 0.95). See [`crate::stats`].
+    pub fn step_height_m(&self, col: u32, row: u32, probability: f32) -> Result<f32, ReadoutError> {
+        let (std_m, _) = self.valid_cell(col, row)?;
+        let factor =
+            stats::central_band_factor(f64::from(probability)).ok_or(ReadoutError::Probability)?;
+        Ok((factor * f64::from(std_m)) as f32)
+    }
+
+    /// Upper confidence bound on the cell's RI at `confidence` (e.g. 0.95), from the χ²
+    /// distribution of the sample variance of n points. See [`crate::stats`].
+    pub fn ri_upper_bound(&self, col: u32, row: u32, confidence: f32) -> Result<f32, ReadoutError> {
+        let (std_m, n) = self.valid_cell(col, row)?;
+        let factor =
+            stats::std_upper_factor(n, f64::from(confidence)).ok_or(ReadoutError::Probability)?;
+        Ok((factor * f64::from(std_m) / f64::from(self.config.clearance_m)) as f32)
+    }
+
+    /// The `K` roughest valid cells, roughest first (ties: lower index first).
+    pub fn roughest<const K: usize>(&self) -> heapless::Vec<RoughCell, K> {
+        let mut top: heapless::Vec<RoughCell, K> = heapless::Vec::new();
+        let cols = self.geometry.cols();
+        for (i, state) in self.states().enumerate() {
+            let CellState::Valid { ri, n, .. } = state else {
+                continue;
+            };
+            let i = i as u32;
+            let entry = RoughCell {
+                col: i % cols,
+                row: i / cols,
+                ri,
+                n,
+            };
+            let at = top.iter().position(|c| c.ri < ri).unwrap_or(top.len());
+            if at >= K {
+                continue;
+            }
+            if top.is_full() {
+                top.pop();
+            }
+            // Room was made above, so this cannot fail.
+            let _ = top.insert(at, entry);
+        }
+        top
+    }
+
+    /// Counts of empty / too-few / valid cells and the RI range.
+    pub fn summary(&self) -> GridSummary {
+        let mut s = GridSummary::default();
+        let mut sum_ri = 0.0_f64;
+        for state in self.states() {
+            match state {
+                CellState::Empty => s.empty += 1,
+                CellState::TooFew { .. } => s.too_few += 1,
+                CellState::Valid { ri, .. } => {
+                    s.valid += 1;
+                    sum_ri += f64::from(ri);
+                    s.max_ri = Some(s.max_ri.map_or(ri, |m: f32| m.max(ri)));
+                }
+            }
+        }
+        if s.valid > 0 {
+            s.mean_ri = Some((sum_ri / f64::from(s.valid)) as f32);
+        }
+        s
+    }
+
+    /// Folds every cell of `other` into this grid, cell by cell (tiles, or grids
+    /// filled on several threads). Both must have the same geometry. Returns the
+    /// number of cells that could not merge because their count would overflow.
+    pub fn merge_from<T: CellStorage<Cell = S::Cell>>(
+        &mut self,
+        other: &Grid<T>,
+    ) -> Result<u32, ConfigError> {
+        if other.geometry != self.geometry {
+            return Err(ConfigError::Dimensions);
+        }
+        let mut overflowed = 0;
+        for row in 0..self.geometry.rows() {
+            for col in 0..self.geometry.cols() {
+                let (Some(src), dst) = (
+                    other.accumulator(col, row).copied(),
+                    self.physical_index(col, row),
+                ) else {
+                    continue;
+                };
+                if let Some(cell) = self.cells.cells_mut().get_mut(dst) {
+                    if !cell.merge(&src) {
+                        overflowed += 1;
+                    }
+                }
+            }
+        }
+        Ok(overflowed)
+    }
+
+    /// Moves the grid over the map by whole cells: logical cell (c, r) afterwards
+    /// covers the ground that (c + d_cols, r + d_rows) covered before. Cells that stay
+    /// in view keep their points; those coming into view start empty. Returns `false`,
+    /// changing nothing, if the new origin would not be finite.
+    pub fn scroll(&mut self, d_cols: i32, d_rows: i32) -> bool {
+        let Some(geometry) = self.geometry.shifted(i64::from(d_cols), i64::from(d_rows)) else {
+            return false;
+        };
+        let cols = self.geometry.cols();
+        let rows = self.geometry.rows();
+        let (c0, r0) = (self.ring[0], self.ring[1]);
+        self.clear_ring_band(d_cols, cols, c0, true);
+        self.clear_ring_band(d_rows, rows, r0, false);
+        self.ring = [ring_add(c0, d_cols, cols), ring_add(r0, d_rows, rows)];
+        self.geometry = geometry;
+        true
+    }
+
+    /// Clears the physical columns (or rows) that a scroll by `d` brings into view:
+    /// those that held logical indices `[0, d)` for `d > 0`, `[len + d, len)` for
+    /// `d < 0`.
+    fn clear_ring_band(&mut self, d: i32, len: u32, ring_start: u32, columns: bool) {
+        let count = d.unsigned_abs().min(len);
+        let first_logical = if d >= 0 { 0 } else { len - count };
+        let cols = self.geometry.cols() as usize;
+        let rows = self.geometry.rows() as usize;
+        let cells = self.cells.cells_mut();
+        for k in 0..count {
+            let physical = ring_add(ring_start, (first_logical + k) as i32, len) as usize;
+            if columns {
+                for r in 0..rows {
+                    if let Some(c) = cells.get_mut(r * cols + physical) {
+                        *c = S::Cell::EMPTY;
+                    }
+                }
+            } else if let Some(band) = cells.get_mut(physical * cols..(physical + 1) * cols) {
+                band.fill(S::Cell::EMPTY);
+            }
+        }
+    }
+
+    /// Scrolls so that map point `(x_m, y_m)` (typically the vehicle) lies in the
+    /// grid's central cell; a rolling world-fixed map calls this every frame. Returns
+    /// the `(d_cols, d_rows)` scrolled.
+    pub fn follow(&mut self, x_m: f32, y_m: f32) -> (i32, i32) {
+        let g = &self.geometry;
+        let s = g.cell_size_m();
+        let want_x = x_m - g.cols() as f32 * s * 0.5;
+        let want_y = y_m - g.rows() as f32 * s * 0.5;
+        let dc = libm::roundf((want_x - g.origin_m()[0]) / s);
+        let dr = libm::roundf((want_y - g.origin_m()[1]) / s);
+        if !(dc.is_finite() && dr.is_finite()) {
+            return (0, 0);
+        }
+        // `as` saturates; a jump beyond i32 cells clears everything anyway.
+        let (dc, dr) = (dc as i32, dr as i32);
+        if (dc, dr) != (0, 0) && self.scroll(dc, dr) {
+            (dc, dr)
+        } else {
+            (0, 0)
+        }
+    }
+}
+
+/// `(start + d) mod len` for a ring of `len` ≥ 1 slots.
+fn ring_add(start: u32, d: i32, len: u32) -> u32 {
+    let len = i64::from(len);
+    (i64::from(start) + i64::from(d)).rem_euclid(len) as u32
+}

@@ -1,0 +1,226 @@
+//! Streaming accumulators: the per-cell state of a grid.
+
+use glam::Vec3A;
+
+/// What a grid cell accumulates. A grid is generic over this trait so that the
+/// roughness cell ([`Welford`]) and other cells (e.g. plane moments for slope)
+/// share one grid implementation.
+pub trait Accumulator: Copy {
+    /// The state of a cell that has seen no point.
+    const EMPTY: Self;
+
+    /// Adds one map-frame point (metres). Returns `false`, changing nothing, when the
+    /// point cannot be taken (a non-finite coordinate, or the cell's count is full).
+    fn push_point(&mut self, point_m: Vec3A) -> bool;
+
+    /// Folds `other` into `self`, as if every point of `other` had been pushed here.
+    /// Returns `false`, changing nothing, if the combined count would overflow.
+    fn merge(&mut self, other: &Self) -> bool;
+
+    /// Number of points accumulated.
+    fn count(&self) -> u32;
+
+    /// Mean elevation (map-frame z, metres), `None` when empty.
+    fn mean_elevation_m(&self) -> Option<f32>;
+
+    /// The spread that defines roughness (metres): for [`Welford`] the sample standard
+    /// deviation of elevation. `None` below 2 points.
+    fn roughness_std_m(&self) -> Option<f32>;
+}
+
+/// Welford's streaming mean and variance of elevations (one grid cell).
+///
+/// Values are accumulated relative to a *shift*, the first value the cell received.
+/// Welford's update is stable against cancellation, but in `f32` the running mean of
+/// values near 1000 m is only resolved to ~60 µm, and that rounding leaks into M2 when
+/// the spread is millimetres. Shifting by a sample keeps every stored quantity of the
+/// order of the spread itself (the "shifted data" variance algorithm), so precision
+/// does not depend on where the map origin is.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[repr(C)]
+pub struct Welford {
+    count: u32,
+    shift_m: f32,
+    mean_rel_m: f32,
+    m2_m2: f32,
+}
+
+impl Default for Welford {
+    fn default() -> Self {
+        Self::EMPTY
+    }
+}
+
+impl Welford {
+    /// No samples.
+    pub const EMPTY: Self = Self {
+        count: 0,
+        shift_m: 0.0,
+        mean_rel_m: 0.0,
+        m2_m2: 0.0,
+    };
+
+    /// An empty accumulator.
+    pub const fn new() -> Self {
+        Self::EMPTY
+    }
+
+    /// Adds one elevation (metres). Returns `false`, changing nothing, for a non-finite
+    /// value or when the count is already `u32::MAX`.
+    #[inline]
+    pub fn push(&mut self, elevation_m: f32) -> bool {
+        if !elevation_m.is_finite() || self.count == u32::MAX {
+            return false;
+        }
+        if self.count == 0 {
+            self.shift_m = elevation_m;
+        }
+        let x = elevation_m - self.shift_m;
+        self.count += 1;
+        let delta = x - self.mean_rel_m;
+        self.mean_rel_m += delta / self.count as f32;
+        self.m2_m2 += delta * (x - self.mean_rel_m);
+        true
+    }
+
+    /// Chan et al.'s pairwise combination: the result equals pushing every sample of
+    /// `other` into `self` (to rounding). Computed in `f64`: merges are rare (tiles,
+    /// threads, map scrolls), so precision is cheap here. Returns `false`, changing
+    /// nothing, if the combined count would overflow `u32`.
+    pub fn merge(&mut self, other: &Self) -> bool {
+        if other.count == 0 {
+            return true;
+        }
+        if self.count == 0 {
+            *self = *other;
+            return true;
+        }
+        let Some(total) = self.count.checked_add(other.count) else {
+            return false;
+        };
+        let n_a = f64::from(self.count);
+        let n_b = f64::from(other.count);
+        let n = f64::from(total);
+        // Other's mean, expressed relative to our shift.
+        let mean_b =
+            (f64::from(other.shift_m) - f64::from(self.shift_m)) + f64::from(other.mean_rel_m);
+        let mean_a = f64::from(self.mean_rel_m);
+        let delta = mean_b - mean_a;
+        let mean = mean_a + delta * (n_b / n);
+        let m2 = f64::from(self.m2_m2) + f64::from(other.m2_m2) + delta * delta * (n_a * n_b / n);
+        self.count = total;
+        self.mean_rel_m = mean as f32;
+        self.m2_m2 = m2 as f32;
+        true
+    }
+
+    /// Number of samples.
+    #[inline]
+    pub const fn count(&self) -> u32 {
+        self.count
+    }
+
+    /// Mean (metres), `None` when empty.
+    pub fn mean(&self) -> Option<f32> {
+        (self.count > 0).then(|| self.shift_m + self.mean_rel_m)
+    }
+
+    /// Sample variance with Bessel's correction, Σ(e − ē)² / (n − 1) (m²);
+    /// `None` below 2 samples.
+    pub fn variance(&self) -> Option<f32> {
+        if self.count < 2 {
+            return None;
+        }
+        // M2 is a sum of non-negative terms in exact arithmetic; clamp rounding.
+        Some((self.m2_m2 / (self.count - 1) as f32).max(0.0))
+    }
+
+    /// Sample standard deviation (metres); `None` below 2 samples.
+    pub fn std(&self) -> Option<f32> {
+        self.variance().map(libm::sqrtf)
+    }
+}
+
+impl Accumulator for Welford {
+    const EMPTY: Self = Welford::EMPTY;
+
+    #[inline]
+    fn push_point(&mut self, point_m: Vec3A) -> bool {
+        self.push(point_m.z)
+    }
+
+    fn merge(&mut self, other: &Self) -> bool {
+        Welford::merge(self, other)
+    }
+
+    #[inline]
+    fn count(&self) -> u32 {
+        self.count
+    }
+
+    fn mean_elevation_m(&self) -> Option<f32> {
+        self.mean()
+    }
+
+    fn roughness_std_m(&self) -> Option<f32> {
+        self.std()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn below_two_samples_has_no_variance() {
+        let mut w = Welford::new();
+        assert_eq!(w.mean(), None);
+        assert_eq!(w.std(), None);
+        assert!(w.push(3.0));
+        assert_eq!(w.mean(), Some(3.0));
+        assert_eq!(w.variance(), None);
+        assert!(w.push(5.0));
+        // (3 - 4)² + (5 - 4)² over n − 1 = 1.
+        assert_eq!(w.variance(), Some(2.0));
+    }
+
+    #[test]
+    fn non_finite_is_refused_and_changes_nothing() {
+        let mut w = Welford::new();
+        w.push(1.0);
+        w.push(2.0);
+        let before = w;
+        assert!(!w.push(f32::NAN));
+        assert!(!w.push(f32::INFINITY));
+        assert!(!w.push(f32::NEG_INFINITY));
+        assert_eq!(w, before);
+    }
+
+    #[test]
+    fn full_count_is_refused() {
+        let mut w = Welford {
+            count: u32::MAX,
+            ..Welford::EMPTY
+        };
+        let before = w;
+        assert!(!w.push(1.0));
+        assert_eq!(w, before);
+        let mut one = Welford::new();
+        one.push(1.0);
+        assert!(!w.merge(&one));
+        assert_eq!(w, before);
+    }
+
+    #[test]
+    fn merge_with_empty_is_identity() {
+        let mut a = Welford::new();
+        a.push(1.0);
+        a.push(4.0);
+        let before = a;
+        assert!(a.merge(&Welford::EMPTY));
+        assert_eq!(a, before);
+        let mut e = Welford::EMPTY;
+        assert!(e.merge(&before));
+        assert_eq!(e, before);
+    }
+}
