@@ -1,0 +1,230 @@
+//! Point-cloud readers: format detection and one entry point for every format.
+
+mod las;
+mod pcd;
+mod ply;
+mod xyz;
+
+use crate::cloud::{PointCloud, UpAxis};
+use std::fmt;
+use std::panic::{catch_unwind, AssertUnwindSafe};
+
+/// A point-cloud file format.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Format {
+    /// ASPRS LAS (uncompressed).
+    Las,
+    /// LASzip-compressed LAS.
+    Laz,
+    /// PCL's PCD, ascii, binary or binary_compressed.
+    Pcd,
+    /// Stanford PLY, ascii or binary (either endianness).
+    Ply,
+    /// Plain text, one point per line: x y z [more columns], separated by spaces,
+    /// tabs, commas or semicolons; an optional header line names the columns.
+    Xyz,
+}
+
+impl Format {
+    /// The format a file extension names (case-insensitive, with or without the dot).
+    pub fn from_extension(ext: &str) -> Option<Format> {
+        match ext.trim_start_matches('.').to_ascii_lowercase().as_str() {
+            "las" => Some(Format::Las),
+            "laz" => Some(Format::Laz),
+            "pcd" => Some(Format::Pcd),
+            "ply" => Some(Format::Ply),
+            "xyz" | "txt" | "csv" | "pts" | "asc" => Some(Format::Xyz),
+            _ => None,
+        }
+    }
+
+    /// The format the first bytes announce, for the formats that have a signature.
+    pub fn sniff(bytes: &[u8]) -> Option<Format> {
+        if bytes.starts_with(b"LASF") {
+            // Byte 104 is the point data format; LASzip sets bit 7 (or bit 6).
+            return Some(match bytes.get(104) {
+                Some(b) if b & 0xC0 != 0 => Format::Laz,
+                _ => Format::Las,
+            });
+        }
+        if bytes.starts_with(b"ply\n") || bytes.starts_with(b"ply\r\n") {
+            return Some(Format::Ply);
+        }
+        let head = &bytes[..bytes.len().min(512)];
+        let text = String::from_utf8_lossy(head);
+        let first = text.lines().map(str::trim).find(|l| !l.is_empty());
+        match first {
+            Some(l) if l.starts_with("# .PCD") || l.starts_with("VERSION") => Some(Format::Pcd),
+            Some(l) if l.starts_with("FIELDS") => Some(Format::Pcd),
+            _ => None,
+        }
+    }
+
+    /// Picks the format from the content's signature, else from the file name's
+    /// extension, else treats printable text as XYZ.
+    pub fn detect(file_name: Option<&str>, bytes: &[u8]) -> Result<Format, ReadError> {
+        if let Some(f) = Format::sniff(bytes) {
+            return Ok(f);
+        }
+        let by_ext = file_name
+            .and_then(|n| n.rsplit_once('.'))
+            .and_then(|(_, ext)| Format::from_extension(ext));
+        if let Some(f) = by_ext {
+            return Ok(f);
+        }
+        let head = &bytes[..bytes.len().min(4096)];
+        let printable = head
+            .iter()
+            .all(|&b| b.is_ascii_graphic() || b.is_ascii_whitespace());
+        if !head.is_empty() && printable {
+            return Ok(Format::Xyz);
+        }
+        Err(ReadError::UnknownFormat)
+    }
+
+    /// A short human name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Format::Las => "LAS",
+            Format::Laz => "LAZ",
+            Format::Pcd => "PCD",
+            Format::Ply => "PLY",
+            Format::Xyz => "XYZ",
+        }
+    }
+}
+
+impl fmt::Display for Format {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// How to interpret the points.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct ReadOptions {
+    /// The input axis that points up; it becomes the map's z (elevation).
+    pub up_axis: UpAxis,
+}
+
+/// Why a file could not be read. The CLI prefixes the file name.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ReadError {
+    /// No signature, no known extension, and not text.
+    #[error("unknown point-cloud format (expected LAS, LAZ, PCD, PLY or XYZ text)")]
+    UnknownFormat,
+    /// The file holds fewer bytes than its header promises.
+    #[error("{format} file is truncated: {detail}")]
+    Truncated {
+        /// The format being read.
+        format: Format,
+        /// What was expected and what was found.
+        detail: String,
+    },
+    /// The file's content does not follow its format.
+    #[error("malformed {format} file: {detail}")]
+    Malformed {
+        /// The format being read.
+        format: Format,
+        /// What is wrong, with a line or point number where known.
+        detail: String,
+    },
+    /// The file is valid but has no x, y and z.
+    #[error("{format} file has no x, y, z coordinates: {detail}")]
+    NoCoordinates {
+        /// The format being read.
+        format: Format,
+        /// The fields that were found instead.
+        detail: String,
+    },
+    /// The file holds no finite point at all.
+    #[error("{format} file contains no finite points ({non_finite} non-finite skipped)")]
+    NoPoints {
+        /// The format being read.
+        format: Format,
+        /// How many points were NaN or infinite.
+        non_finite: u64,
+    },
+}
+
+/// Reads a point cloud from bytes in memory.
+pub fn read_cloud(
+    bytes: &[u8],
+    format: Format,
+    options: &ReadOptions,
+) -> Result<PointCloud, ReadError> {
+    read_cloud_with_progress(bytes, format, options, &mut |_, _| {})
+}
+
+/// Reads a point cloud, calling `progress(done, total)` now and then (units are the
+/// reader's own: points or bytes; only the ratio means anything).
+pub fn read_cloud_with_progress(
+    bytes: &[u8],
+    format: Format,
+    options: &ReadOptions,
+    progress: &mut dyn FnMut(u64, u64),
+) -> Result<PointCloud, ReadError> {
+    // The parsers are third-party code; a malformed file must become an error, never a
+    // crash of the CLI (where panics unwind; on wasm they abort regardless).
+    let result = catch_unwind(AssertUnwindSafe(|| {
+        let mut points: Vec<[f64; 3]> = Vec::new();
+        let geo_keys = match format {
+            Format::Las | Format::Laz => las::read(bytes, format, &mut points, progress)?,
+            Format::Pcd => {
+                pcd::read(bytes, &mut points, progress)?;
+                None
+            }
+            Format::Ply => {
+                ply::read(bytes, &mut points, progress)?;
+                None
+            }
+            Format::Xyz => {
+                xyz::read(bytes, &mut points, progress)?;
+                None
+            }
+        };
+        let cloud = PointCloud::from_world_points(&points, options.up_axis, geo_keys);
+        if cloud.is_empty() {
+            return Err(ReadError::NoPoints {
+                format,
+                non_finite: cloud.non_finite,
+            });
+        }
+        Ok(cloud)
+    }));
+    match result {
+        Ok(r) => r,
+        Err(payload) => {
+            let msg = payload
+                .downcast_ref::<&str>()
+                .map(|s| (*s).to_owned())
+                .or_else(|| payload.downcast_ref::<String>().cloned())
+                .unwrap_or_else(|| "parser panicked".to_owned());
+            Err(ReadError::Malformed {
+                format,
+                detail: format!("parser failed: {msg}"),
+            })
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn detects_by_signature_then_extension() {
+        assert_eq!(Format::detect(Some("a.xyz"), b"LASF\0\0"), Ok(Format::Las));
+        assert_eq!(Format::detect(None, b"ply\nformat"), Ok(Format::Ply));
+        assert_eq!(
+            Format::detect(None, b"# .PCD v0.7\nVERSION 0.7\n"),
+            Ok(Format::Pcd)
+        );
+        assert_eq!(Format::detect(Some("x.PLY"), b"garbage"), Ok(Format::Ply));
+        assert_eq!(Format::detect(None, b"1 2 3\n"), Ok(Format::Xyz));
+        assert_eq!(
+            Format::detect(None, &[0u8, 159, 146, 150]),
+            Err(ReadError::UnknownFormat)
+        );
+    }
+}
