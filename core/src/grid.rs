@@ -283,7 +283,7 @@ impl<S: CellStorage> Grid<S> {
             let p = transform.transform_point3a(Vec3A::new(x, y, z));
             // A finite but huge input can overflow in the transform; its x, y are then
             // outside the grid, and a huge z is beyond the elevation limit.
-            if !(p.z.abs() <= ELEVATION_LIMIT_M) {
+            if p.z.is_nan() || p.z.abs() > ELEVATION_LIMIT_M {
                 stats.out_of_grid += 1;
                 continue;
             }

@@ -122,7 +122,7 @@ impl Welford {
 
     /// Mean (metres), `None` when empty.
     pub fn mean(&self) -> Option<f32> {
-        (self.count > 0).then(|| self.shift_m + self.mean_rel_m)
+        (self.count > 0).then_some(self.shift_m + self.mean_rel_m)
     }
 
     /// Sample variance with Bessel's correction, Σ(e − ē)² / (n − 1) (m²);

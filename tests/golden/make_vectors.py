@@ -3,7 +3,10 @@
 
 An independent reference: plain Python, f64 two-pass statistics, its own rotation
 code (R = Rz(yaw) Ry(pitch) Rx(roll)), nothing from the Rust crates. Points are kept at
-least 2 mm away from cell edges so that f32 and f64 binning agree. The file is
+least 2 % of a cell away from cell edges so that f32 and f64 binning agree. Map
+elevations stay within ~25 m of the map origin: f32 resolves 25 m to 2 µm, which keeps
+the rounding of each elevation's last bit far below the 1e-4 tolerance on σ for the
+millimetre spreads used here (at 100 m and σ = 2 mm it would not be). The file is
 committed; rerun this script only to change the cases (it is deterministic).
 """
 import json
@@ -108,12 +111,12 @@ def main():
     ident = {"translation_m": [0.0, 0.0, 0.0], "roll_rad": 0.0, "pitch_rad": 0.0, "yaw_rad": 0.0}
     # An SR4000-like mount: 0.6 m up, pitched 20 degrees down.
     mount = {"translation_m": [0.1, 0.0, 0.6], "roll_rad": 0.0, "pitch_rad": math.radians(20.0), "yaw_rad": 0.0}
-    pose = {"translation_m": [12.5, -3.25, 101.0], "roll_rad": 0.02, "pitch_rad": -0.01, "yaw_rad": 0.7}
+    pose = {"translation_m": [12.5, -3.25, 20.0], "roll_rad": 0.02, "pitch_rad": -0.01, "yaw_rad": 0.7}
     cases = [
         make_case("flat_identity", rng, 4, 3, 0.2, 0.09, 30, [0.0, -0.3], ident, ident,
                   lambda c, r: [0, 5, 29, 30, 31, 45][(c + 2 * r) % 6], lambda c, r: 0.004 + 0.01 * c, 0.0),
         make_case("mounted_posed_offset", rng, 5, 4, 0.25, 0.1, 30, [12.0, -4.0], mount, pose,
-                  lambda c, r: 40 + 7 * ((c * 3 + r) % 5), lambda c, r: 0.002 + 0.02 * r, 101.0),
+                  lambda c, r: 40 + 7 * ((c * 3 + r) % 5), lambda c, r: 0.005 + 0.02 * r, 20.0),
         make_case("min_points_5", rng, 3, 2, 0.5, 0.05, 5, [-1.0, -1.0], ident, ident,
                   lambda c, r: [0, 1, 4, 5, 6, 100][c + 3 * r], lambda c, r: 0.03, -2.0),
     ]
