@@ -1,0 +1,164 @@
+//! Seeded random streams and lattice noise.
+//!
+//! Two kinds of randomness live here, on purpose kept apart:
+//! - [`SimRng`], a sequential stream (PCG32) for per-frame sensor noise and faults;
+//! - [`lattice_noise`], a *stateless* hash of (seed, lattice cell), so a terrain is a pure
+//!   function of its seed and position: the ground does not change when the vehicle
+//!   drives faster, drops a frame or looks at it twice.
+
+use rand_core::{RngCore, SeedableRng};
+use rand_pcg::Pcg32;
+
+/// A seeded sequential random stream.
+#[derive(Clone, Debug)]
+pub struct SimRng {
+    inner: Pcg32,
+    // Box–Muller yields normals in pairs; the second one is kept for the next call.
+    spare_normal: Option<f32>,
+}
+
+impl SimRng {
+    /// A stream determined entirely by `seed` and `stream` (independent streams for
+    /// independent purposes, so turning faults on does not change the range noise).
+    pub fn new(seed: u64, stream: u64) -> Self {
+        let mixed = splitmix64(seed ^ splitmix64(stream.wrapping_add(0x9E37_79B9_7F4A_7C15)));
+        Self {
+            inner: Pcg32::seed_from_u64(mixed),
+            spare_normal: None,
+        }
+    }
+
+    /// Uniform in [0, 1).
+    pub fn uniform(&mut self) -> f32 {
+        // 24 random bits: every value is exactly representable and < 1.
+        (self.inner.next_u32() >> 8) as f32 * (1.0 / 16_777_216.0)
+    }
+
+    /// Uniform in [lo, hi).
+    pub fn uniform_in(&mut self, lo: f32, hi: f32) -> f32 {
+        lo + (hi - lo) * self.uniform()
+    }
+
+    /// Uniform integer in [0, n) (n > 0; returns 0 for n = 0).
+    pub fn below(&mut self, n: u32) -> u32 {
+        if n == 0 {
+            return 0;
+        }
+        // Lemire's multiply-shift; the tiny bias (< n / 2^32) is irrelevant here.
+        ((u64::from(self.inner.next_u32()) * u64::from(n)) >> 32) as u32
+    }
+
+    /// True with probability `p`.
+    pub fn chance(&mut self, p: f32) -> bool {
+        p > 0.0 && self.uniform() < p
+    }
+
+    /// Standard normal N(0, 1) (Box–Muller).
+    pub fn normal(&mut self) -> f32 {
+        if let Some(z) = self.spare_normal.take() {
+            return z;
+        }
+        // 1 - u is in (0, 1], so the logarithm is finite.
+        let u1 = 1.0 - self.uniform();
+        let u2 = self.uniform();
+        let r = (-2.0 * u1.ln()).sqrt();
+        let (s, c) = (core::f32::consts::TAU * u2).sin_cos();
+        self.spare_normal = Some(r * s);
+        r * c
+    }
+
+    /// Exponential with the given mean.
+    pub fn exponential(&mut self, mean: f32) -> f32 {
+        -mean * (1.0 - self.uniform()).ln()
+    }
+}
+
+/// SplitMix64 finaliser: a well-mixed 64-bit hash.
+pub fn splitmix64(mut z: u64) -> u64 {
+    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+/// A hash of a lattice cell, distinct per `salt` (one salt per noise layer).
+pub fn lattice_hash(seed: u64, salt: u32, i: i32, j: i32) -> u64 {
+    let key = (u64::from(i as u32) << 32) | u64::from(j as u32);
+    splitmix64(seed ^ splitmix64(key ^ (u64::from(salt) << 17).rotate_left(29)))
+}
+
+/// A value in [-1, 1] for a lattice cell.
+pub fn lattice_value(seed: u64, salt: u32, i: i32, j: i32) -> f32 {
+    ((lattice_hash(seed, salt, i, j) >> 40) as f32 * (2.0 / 16_777_216.0)) - 1.0
+}
+
+/// A value in [0, 1) for a lattice cell (further draws: vary `salt`).
+pub fn lattice_unit(seed: u64, salt: u32, i: i32, j: i32) -> f32 {
+    (lattice_hash(seed, salt, i, j) >> 40) as f32 * (1.0 / 16_777_216.0)
+}
+
+/// Smooth value noise in [-1, 1] with lattice spacing `scale_m`: bilinear blend of
+/// lattice values with a quintic fade, so it is C² and its range stays within [-1, 1]
+/// (the ray caster relies on that bound).
+pub fn lattice_noise(seed: u64, salt: u32, x_m: f32, y_m: f32, scale_m: f32) -> f32 {
+    let u = x_m / scale_m;
+    let v = y_m / scale_m;
+    let fu = u.floor();
+    let fv = v.floor();
+    let i = fu as i32;
+    let j = fv as i32;
+    let tu = fade(u - fu);
+    let tv = fade(v - fv);
+    let a = lattice_value(seed, salt, i, j);
+    let b = lattice_value(seed, salt, i + 1, j);
+    let c = lattice_value(seed, salt, i, j + 1);
+    let d = lattice_value(seed, salt, i + 1, j + 1);
+    let ab = a + (b - a) * tu;
+    let cd = c + (d - c) * tu;
+    ab + (cd - ab) * tv
+}
+
+fn fade(t: f32) -> f32 {
+    t * t * t * (t * (t * 6.0 - 15.0) + 10.0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn same_seed_same_stream() {
+        let mut a = SimRng::new(7, 1);
+        let mut b = SimRng::new(7, 1);
+        for _ in 0..100 {
+            assert_eq!(a.uniform().to_bits(), b.uniform().to_bits());
+        }
+        let mut c = SimRng::new(7, 2);
+        let same = (0..100).filter(|_| a.uniform() == c.uniform()).count();
+        assert!(same < 5);
+    }
+
+    #[test]
+    fn normal_moments() {
+        // Reference: the standard normal's mean 0 and variance 1, f64 two-pass.
+        let mut rng = SimRng::new(42, 0);
+        let xs: Vec<f64> = (0..200_000).map(|_| f64::from(rng.normal())).collect();
+        let n = xs.len() as f64;
+        let mean = xs.iter().sum::<f64>() / n;
+        let var = xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0);
+        assert!(mean.abs() < 0.01, "mean {mean}");
+        assert!((var - 1.0).abs() < 0.01, "var {var}");
+    }
+
+    #[test]
+    fn noise_is_bounded_and_continuous() {
+        for k in 0..10_000 {
+            let x = k as f32 * 0.0137 - 50.0;
+            let y = k as f32 * -0.0071 + 3.0;
+            let n = lattice_noise(3, 1, x, y, 0.05);
+            assert!((-1.0..=1.0).contains(&n));
+            let n2 = lattice_noise(3, 1, x + 1e-4, y, 0.05);
+            assert!((n - n2).abs() < 0.02);
+        }
+    }
+}

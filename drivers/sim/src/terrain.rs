@@ -1,0 +1,405 @@
+//! Procedural terrains: height fields in the map frame (x forward along the drive,
+//! y left, z up, metres).
+//!
+//! Amplitudes are chosen so that, seen through the simulated SR4000 at the paper's
+//! reference setting (0.2 m cells, h = 0.09 m), the paper's ordering results: roots
+//! clearly roughest, grass between, pavement and gravel smoothest and close to each other
+//! (at 0.2 m both are dominated by the camera's own range noise).
+
+use core::fmt;
+use core::str::FromStr;
+
+use crate::rng::{lattice_noise, lattice_unit, SimRng};
+
+/// Which terrain to generate.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum TerrainKind {
+    /// Asphalt: millimetre texture and a gentle long-wavelength undulation.
+    Pavement,
+    /// Packed gravel: stones of 1–3 cm.
+    Gravel,
+    /// Lawn: the camera sees the blade tops (6–10 cm above the soil) and, between blades,
+    /// a random depth into the canopy; so grass reads rougher than the soil beneath it.
+    Grass,
+    /// Forest floor crossed by tree roots 7–20 cm high.
+    Roots,
+    /// A smooth sigmoid step `0.15 / (1 + exp(-8.5 (x - 3)))` m (the design's worked example).
+    SigmoidStep,
+    /// A smooth ramp rising 0.3 m over 3 m, starting 2.5 m ahead of the start.
+    Ramp,
+}
+
+impl TerrainKind {
+    /// Every kind, in a stable order.
+    pub const ALL: [TerrainKind; 6] = [
+        TerrainKind::Pavement,
+        TerrainKind::Gravel,
+        TerrainKind::Grass,
+        TerrainKind::Roots,
+        TerrainKind::SigmoidStep,
+        TerrainKind::Ramp,
+    ];
+
+    /// The name used by [`FromStr`] and [`fmt::Display`].
+    pub const fn name(self) -> &'static str {
+        match self {
+            TerrainKind::Pavement => "pavement",
+            TerrainKind::Gravel => "gravel",
+            TerrainKind::Grass => "grass",
+            TerrainKind::Roots => "roots",
+            TerrainKind::SigmoidStep => "step",
+            TerrainKind::Ramp => "ramp",
+        }
+    }
+}
+
+impl fmt::Display for TerrainKind {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// A terrain name that is not one of [`TerrainKind::ALL`].
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct UnknownTerrain(pub String);
+
+impl fmt::Display for UnknownTerrain {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "unknown terrain {:?} (expected pavement, gravel, grass, roots, step or ramp)",
+            self.0
+        )
+    }
+}
+
+impl std::error::Error for UnknownTerrain {}
+
+impl FromStr for TerrainKind {
+    type Err = UnknownTerrain;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s.trim().to_ascii_lowercase().as_str() {
+            "pavement" | "asphalt" => Ok(TerrainKind::Pavement),
+            "gravel" => Ok(TerrainKind::Gravel),
+            "grass" => Ok(TerrainKind::Grass),
+            "roots" => Ok(TerrainKind::Roots),
+            "step" | "sigmoid" | "sigmoid-step" => Ok(TerrainKind::SigmoidStep),
+            "ramp" => Ok(TerrainKind::Ramp),
+            _ => Err(UnknownTerrain(s.to_string())),
+        }
+    }
+}
+
+// Grass canopy: blade tops at CANOPY_MEAN ± CANOPY_VAR above the soil.
+const CANOPY_MEAN_M: f32 = 0.08;
+const CANOPY_VAR1_M: f32 = 0.035;
+const CANOPY_VAR2_M: f32 = 0.020;
+/// Mean path length a ray travels into the canopy before it meets a blade.
+const CANOPY_PENETRATION_M: f32 = 0.04;
+
+// Roots: one root per ROOT_CELL_M lattice cell, a straight segment of half-length
+// ROOT_HALF_LEN_M (ROOT_HALF_LEN_M + ROOT_MAX_W_M ≤ ROOT_CELL_M, so the 3×3 neighbourhood
+// holds every root that can touch a point).
+const ROOT_CELL_M: f32 = 0.25;
+const ROOT_HALF_LEN_M: f32 = 0.17;
+const ROOT_MIN_H_M: f32 = 0.07;
+const ROOT_MAX_H_M: f32 = 0.20;
+const ROOT_MIN_W_M: f32 = 0.04;
+const ROOT_MAX_W_M: f32 = 0.08;
+
+// Sigmoid step and ramp (x positions in the map frame; the drive starts at x = 0).
+const STEP_HEIGHT_M: f32 = 0.15;
+const STEP_STEEPNESS_PER_M: f32 = 8.5;
+const STEP_AT_X_M: f32 = 3.0;
+const RAMP_START_X_M: f32 = 2.5;
+const RAMP_LENGTH_M: f32 = 3.0;
+const RAMP_RISE_M: f32 = 0.3;
+
+/// A terrain: a pure function of its kind, its seed and the position.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Terrain {
+    kind: TerrainKind,
+    seed: u64,
+}
+
+impl Terrain {
+    /// The terrain `kind` generated from `seed`.
+    pub const fn new(kind: TerrainKind, seed: u64) -> Self {
+        Self { kind, seed }
+    }
+
+    /// Its kind.
+    pub const fn kind(&self) -> TerrainKind {
+        self.kind
+    }
+
+    /// Its seed.
+    pub const fn seed(&self) -> u64 {
+        self.seed
+    }
+
+    /// The large-scale shape the vehicle rides on (the step or ramp profile; 0 on the
+    /// flat terrains). The vehicle's pose follows this, not the texture.
+    pub fn base_height_m(&self, x_m: f32, _y_m: f32) -> f32 {
+        match self.kind {
+            TerrainKind::SigmoidStep => {
+                STEP_HEIGHT_M / (1.0 + (-STEP_STEEPNESS_PER_M * (x_m - STEP_AT_X_M)).exp())
+            }
+            TerrainKind::Ramp => {
+                let t = ((x_m - RAMP_START_X_M) / RAMP_LENGTH_M).clamp(0.0, 1.0);
+                RAMP_RISE_M * t * t * (3.0 - 2.0 * t)
+            }
+            _ => 0.0,
+        }
+    }
+
+    /// The ground (for grass: the soil under the blades).
+    pub fn ground_height_m(&self, x_m: f32, y_m: f32) -> f32 {
+        let s = self.seed;
+        match self.kind {
+            TerrainKind::Pavement => {
+                0.0015 * lattice_noise(s, 1, x_m, y_m, 0.02)
+                    + 0.004 * lattice_noise(s, 2, x_m, y_m, 1.5)
+            }
+            TerrainKind::Gravel => {
+                0.011 * lattice_noise(s, 3, x_m, y_m, 0.035)
+                    + 0.006 * lattice_noise(s, 4, x_m, y_m, 0.015)
+                    + 0.004 * lattice_noise(s, 5, x_m, y_m, 1.0)
+            }
+            TerrainKind::Grass => {
+                0.008 * lattice_noise(s, 6, x_m, y_m, 0.3)
+                    + 0.003 * lattice_noise(s, 7, x_m, y_m, 0.05)
+            }
+            TerrainKind::Roots => {
+                let floor = 0.030 * lattice_noise(s, 8, x_m, y_m, 0.4)
+                    + 0.005 * lattice_noise(s, 9, x_m, y_m, 0.03);
+                floor + self.roots_m(x_m, y_m)
+            }
+            TerrainKind::SigmoidStep | TerrainKind::Ramp => {
+                self.base_height_m(x_m, y_m) + 0.001 * lattice_noise(s, 10, x_m, y_m, 0.02)
+            }
+        }
+    }
+
+    /// The surface the camera's light first meets (blade tops on grass, the ground
+    /// elsewhere).
+    pub fn surface_height_m(&self, x_m: f32, y_m: f32) -> f32 {
+        let ground = self.ground_height_m(x_m, y_m);
+        match self.kind {
+            TerrainKind::Grass => ground + self.canopy_m(x_m, y_m),
+            _ => ground,
+        }
+    }
+
+    /// Conservative bounds (min, max) of [`surface_height_m`](Self::surface_height_m)
+    /// (the ray caster only searches between them).
+    pub fn height_bounds_m(&self) -> (f32, f32) {
+        match self.kind {
+            TerrainKind::Pavement => (-0.0055, 0.0055),
+            TerrainKind::Gravel => (-0.021, 0.021),
+            TerrainKind::Grass => {
+                let soil = 0.011;
+                let canopy_max = CANOPY_MEAN_M + CANOPY_VAR1_M + CANOPY_VAR2_M;
+                (-soil, soil + canopy_max)
+            }
+            TerrainKind::Roots => (-0.035, 0.035 + ROOT_MAX_H_M),
+            TerrainKind::SigmoidStep => (-0.001, STEP_HEIGHT_M + 0.001),
+            TerrainKind::Ramp => (-0.001, RAMP_RISE_M + 0.001),
+        }
+    }
+
+    /// The horizontal step (m) of the ray march: below the terrain's smallest features.
+    pub fn march_step_m(&self) -> f32 {
+        match self.kind {
+            TerrainKind::Pavement => 0.02,
+            TerrainKind::Gravel => 0.006,
+            TerrainKind::Grass => 0.006,
+            TerrainKind::Roots => 0.01,
+            TerrainKind::SigmoidStep => 0.02,
+            TerrainKind::Ramp => 0.05,
+        }
+    }
+
+    /// Near-infrared reflectivity (0..1) at a point.
+    pub fn reflectivity(&self, x_m: f32, y_m: f32) -> f32 {
+        let (base, spread) = match self.kind {
+            TerrainKind::Pavement => (0.25, 0.05),
+            TerrainKind::Gravel => (0.40, 0.10),
+            // Vegetation reflects strongly in the near infrared.
+            TerrainKind::Grass => (0.50, 0.10),
+            TerrainKind::Roots => (0.25, 0.08),
+            TerrainKind::SigmoidStep | TerrainKind::Ramp => (0.35, 0.05),
+        };
+        base + spread * lattice_noise(self.seed, 11, x_m, y_m, 0.05)
+    }
+
+    /// How far a ray entering the surface at this point travels further before it meets
+    /// something solid (grass: a random depth into the canopy, never below the soil).
+    /// `dir_z` is the ray's (negative) vertical direction component.
+    pub(crate) fn penetration_m(&self, rng: &mut SimRng, canopy_depth_m: f32, dir_z: f32) -> f32 {
+        match self.kind {
+            TerrainKind::Grass => {
+                let along = rng.exponential(CANOPY_PENETRATION_M);
+                let max_along = canopy_depth_m / dir_z.abs().max(1e-3);
+                along.min(max_along)
+            }
+            _ => 0.0,
+        }
+    }
+
+    /// Blade-top height above the soil (grass only; 0 elsewhere).
+    pub fn canopy_m(&self, x_m: f32, y_m: f32) -> f32 {
+        match self.kind {
+            TerrainKind::Grass => {
+                CANOPY_MEAN_M
+                    + CANOPY_VAR1_M * lattice_noise(self.seed, 12, x_m, y_m, 0.04)
+                    + CANOPY_VAR2_M * lattice_noise(self.seed, 13, x_m, y_m, 0.012)
+            }
+            _ => 0.0,
+        }
+    }
+
+    /// Height of the tallest root over a point.
+    fn roots_m(&self, x_m: f32, y_m: f32) -> f32 {
+        let mut cache = RootCache::default();
+        self.roots_cached_m(&mut cache, x_m, y_m)
+    }
+
+    fn roots_cached_m(&self, cache: &mut RootCache, x_m: f32, y_m: f32) -> f32 {
+        let ci = (x_m / ROOT_CELL_M).floor() as i32;
+        let cj = (y_m / ROOT_CELL_M).floor() as i32;
+        if cache.cell != Some((ci, cj)) {
+            let mut k = 0;
+            for di in -1..=1 {
+                for dj in -1..=1 {
+                    cache.roots[k] = Root::at(self.seed, ci + di, cj + dj);
+                    k += 1;
+                }
+            }
+            cache.cell = Some((ci, cj));
+        }
+        cache
+            .roots
+            .iter()
+            .fold(0.0f32, |best, r| best.max(r.height_m(x_m, y_m)))
+    }
+
+    /// [`surface_height_m`](Self::surface_height_m) with a cache that makes repeated
+    /// nearby look-ups (a ray march) cheap. Same values.
+    pub fn surface_height_cached_m(&self, cache: &mut SurfaceCache, x_m: f32, y_m: f32) -> f32 {
+        match self.kind {
+            TerrainKind::Roots => {
+                let s = self.seed;
+                let floor = 0.030 * lattice_noise(s, 8, x_m, y_m, 0.4)
+                    + 0.005 * lattice_noise(s, 9, x_m, y_m, 0.03);
+                floor + self.roots_cached_m(&mut cache.roots, x_m, y_m)
+            }
+            _ => self.surface_height_m(x_m, y_m),
+        }
+    }
+}
+
+/// Look-up cache for [`Terrain::surface_height_cached_m`].
+#[derive(Clone, Debug, Default)]
+pub struct SurfaceCache {
+    roots: RootCache,
+}
+
+#[derive(Clone, Copy, Debug, Default)]
+struct Root {
+    px: f32,
+    py: f32,
+    sin: f32,
+    cos: f32,
+    h: f32,
+    w: f32,
+}
+
+impl Root {
+    fn at(s: u64, i: i32, j: i32) -> Root {
+        let angle = lattice_unit(s, 22, i, j) * core::f32::consts::PI;
+        let (sin, cos) = angle.sin_cos();
+        Root {
+            px: (i as f32 + lattice_unit(s, 20, i, j)) * ROOT_CELL_M,
+            py: (j as f32 + lattice_unit(s, 21, i, j)) * ROOT_CELL_M,
+            sin,
+            cos,
+            h: ROOT_MIN_H_M + (ROOT_MAX_H_M - ROOT_MIN_H_M) * lattice_unit(s, 23, i, j),
+            w: ROOT_MIN_W_M + (ROOT_MAX_W_M - ROOT_MIN_W_M) * lattice_unit(s, 24, i, j),
+        }
+    }
+
+    fn height_m(&self, x_m: f32, y_m: f32) -> f32 {
+        let (dx, dy) = (x_m - self.px, y_m - self.py);
+        let along = (dx * self.cos + dy * self.sin).clamp(-ROOT_HALF_LEN_M, ROOT_HALF_LEN_M);
+        let ex = dx - along * self.cos;
+        let ey = dy - along * self.sin;
+        let d2 = ex * ex + ey * ey;
+        let w2 = self.w * self.w;
+        if d2 >= w2 {
+            return 0.0;
+        }
+        // Half-elliptic cross-section; roots taper towards their ends.
+        let taper = 1.0 - 0.5 * (along / ROOT_HALF_LEN_M).abs();
+        self.h * taper * (1.0 - d2 / w2).sqrt()
+    }
+}
+
+#[derive(Clone, Debug, Default)]
+struct RootCache {
+    cell: Option<(i32, i32)>,
+    roots: [Root; 9],
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_round_trip() {
+        for k in TerrainKind::ALL {
+            assert_eq!(k.name().parse::<TerrainKind>(), Ok(k));
+        }
+        assert!("lava".parse::<TerrainKind>().is_err());
+    }
+
+    #[test]
+    fn heights_stay_within_bounds() {
+        for kind in TerrainKind::ALL {
+            let t = Terrain::new(kind, 5);
+            let (lo, hi) = t.height_bounds_m();
+            for k in 0..20_000 {
+                let x = (k % 200) as f32 * 0.0173 - 1.0;
+                let y = (k / 200) as f32 * 0.0219 - 1.0;
+                let z = t.surface_height_m(x + 2.0, y);
+                assert!(z >= lo && z <= hi, "{kind}: {z} outside [{lo}, {hi}]");
+            }
+        }
+    }
+
+    #[test]
+    fn terrain_is_a_function_of_seed() {
+        let a = Terrain::new(TerrainKind::Roots, 1);
+        let b = Terrain::new(TerrainKind::Roots, 1);
+        let c = Terrain::new(TerrainKind::Roots, 2);
+        let mut differs = false;
+        for k in 0..1000 {
+            let x = k as f32 * 0.01;
+            assert_eq!(a.surface_height_m(x, 0.3), b.surface_height_m(x, 0.3));
+            differs |= a.surface_height_m(x, 0.3) != c.surface_height_m(x, 0.3);
+        }
+        assert!(differs);
+    }
+
+    #[test]
+    fn step_matches_worked_example_profile() {
+        let t = Terrain::new(TerrainKind::SigmoidStep, 0);
+        // Independent reference: the sigmoid evaluated in f64.
+        for k in 0..50 {
+            let x = 2.0 + k as f64 * 0.04;
+            let want = 0.15 / (1.0 + (-8.5 * (x - 3.0)).exp());
+            let got = f64::from(t.base_height_m(x as f32, 0.0));
+            assert!((got - want).abs() < 1e-5);
+        }
+    }
+}
