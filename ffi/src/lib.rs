@@ -1,0 +1,1232 @@
+//! # ri-ffi — the C ABI of ri
+//!
+//! A thin layer over [`ri_core`]: every number comes from the core, this crate only
+//! checks pointers, places the grid in memory and translates errors into
+//! [`ri_status`] codes. The header `include/ri.h` is generated from this file by a
+//! pinned cbindgen (`ffi/cbindgen.toml`); the doc comments here are its documentation.
+//!
+//! ```no_run
+//! use core::ptr;
+//! use ri::*;
+//!
+//! unsafe {
+//!     let config = ri_config_default();
+//!     let mut grid: *mut ri_grid = ptr::null_mut();
+//!     // 25 × 20 cells of 0.2 m ahead of the vehicle, centred on its axis.
+//!     assert_eq!(ri_grid_new(25, 20, &config, 0.0, -2.0, &mut grid), ri_status::Ok);
+//!     let xyz = [0.5_f32, 0.1, -0.3, 0.52, 0.11, -0.31];
+//!     let mut stats = ri_ingest_stats::default();
+//!     let p = xyz.as_ptr();
+//!     assert_eq!(
+//!         ri_grid_ingest(grid, p, p.add(1), p.add(2), 2, 12, &mut stats),
+//!         ri_status::Ok
+//!     );
+//!     assert_eq!(stats.accepted, 2);
+//!     ri_grid_free(grid);
+//! }
+//! ```
+//!
+//! ## Conventions (the same as the README's "API conventions")
+//!
+//! * Every function returns an [`ri_status`] (except the few documented otherwise);
+//!   `RI_STATUS_OK` is 0.
+//! * Every pointer argument must be non-NULL: NULL returns `RI_STATUS_NULL_ARGUMENT`
+//!   and changes nothing. `ri_grid_free(NULL)` is a no-op.
+//! * Out-parameters are written only on success. The one exception is the
+//!   `out_needed` length of the `ri_grid_copy_*` functions, which is also written when
+//!   the buffer is too small, so that the caller learns how much to provide.
+//! * No panic crosses the boundary: hosted builds catch it and return
+//!   `RI_STATUS_PANIC` (which would be a bug); the core is written not to panic.
+//! * A grid is not thread-safe: use one grid per thread (or lock). There is no global
+//!   state; different grids may be used from different threads at the same time.
+//! * Units: metres and radians, as the names say (`_m`, `_rad`).
+#![cfg_attr(not(feature = "std"), no_std)]
+#![deny(missing_docs)]
+#![deny(unsafe_op_in_unsafe_fn)]
+// The exported types carry their C names (`ri_grid`, `ri_status`), as rustls-ffi does,
+// so that the Rust docs, the header and the C code all say the same thing.
+#![allow(non_camel_case_types)]
+#![cfg_attr(
+    not(test),
+    warn(clippy::unwrap_used, clippy::expect_used, clippy::panic)
+)]
+
+use core::ffi::c_char;
+use core::mem::{align_of, size_of};
+use core::ptr::{self, NonNull};
+
+use ri_core::{
+    CellKind, CellState, CellStorage, Config, ConfigError, Extrinsics, FrameError, Grid,
+    GridGeometry, IngestError, IngestStats, Pose, ReadoutError, Welford,
+};
+
+#[cfg(feature = "std")]
+mod heap;
+#[cfg(feature = "std")]
+pub use heap::{ri_grid_free, ri_grid_new};
+
+/// The result of every fallible call. `RI_STATUS_OK` (0) is success; every other
+/// value names what was wrong, and `ri_status_str` gives a sentence for it.
+///
+/// In C this is a `uint32_t`; new codes may be added at the end in later versions.
+#[repr(u32)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ri_status {
+    /// Success.
+    Ok = 0,
+    /// A required pointer argument was NULL. Nothing was changed.
+    NullArgument = 1,
+    /// The grid handle does not point to a live grid (never initialised, freed, or
+    /// misaligned).
+    InvalidGrid = 2,
+    /// `cell_size_m` is not finite and > 0, or differs from the grid's own cell size
+    /// in `ri_grid_set_config` (changing it would need re-binning).
+    CellSize = 3,
+    /// `clearance_m` is not finite and > 0.
+    Clearance = 4,
+    /// `min_points` is below 2 (a standard deviation needs two points).
+    MinPoints = 5,
+    /// `cols` or `rows` is 0, `cols * rows` does not fit `uint32_t`, the storage size
+    /// does not fit `size_t`, or two grids differ in shape.
+    Dimensions = 6,
+    /// The grid origin is not finite, or the grid's far edge overflows `float` (also
+    /// returned when a scroll would move it there).
+    Origin = 7,
+    /// The caller's storage is smaller than `ri_grid_storage_size(cols, rows)`.
+    StorageTooSmall = 8,
+    /// The caller's storage is not aligned to `RI_GRID_ALIGN` bytes.
+    StorageMisaligned = 9,
+    /// `ri_grid_new` could not allocate.
+    OutOfMemory = 10,
+    /// A translation, angle or matrix entry is NaN or infinite.
+    TransformNonFinite = 11,
+    /// The bottom row of a 4 x 4 transform is not `[0, 0, 0, 1]`.
+    TransformNotAffine = 12,
+    /// The rotation part of a transform is not a rotation (scale, shear or mirror):
+    /// it would silently rescale every elevation and so every RI.
+    TransformNotRigid = 13,
+    /// `stride_bytes` is below 4 (one `float`).
+    StrideTooSmall = 14,
+    /// `n` points at `stride_bytes` describe more memory than can exist.
+    InputTooLarge = 15,
+    /// An output buffer holds fewer elements than the grid has cells; `*out_needed`
+    /// says how many are needed.
+    BufferTooSmall = 16,
+    /// `(col, row)` is outside the grid.
+    OutsideGrid = 17,
+    /// The cell is empty or has fewer than `min_points` points, so it has no RI.
+    CellNotValid = 18,
+    /// A probability or confidence is not strictly between 0 and 1.
+    Probability = 19,
+    /// The destination and source of `ri_grid_merge` are the same grid.
+    SameGrid = 20,
+    /// A panic was caught at the boundary. This is a bug in ri; please report it.
+    Panic = 21,
+}
+
+/// Required alignment (bytes) of the memory given to `ri_grid_init`. `malloc` on
+/// 64-bit hosted platforms returns memory aligned at least this much; on other
+/// platforms use `aligned_alloc`, `posix_memalign` or an aligned static buffer.
+pub const RI_GRID_ALIGN: usize = 16;
+
+/// The state of a cell, as in `ri_cell.state` and the bytes of `ri_grid_copy_states`.
+#[repr(u32)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ri_cell_state {
+    /// No point fell in the cell.
+    Empty = 0,
+    /// Fewer than `min_points` points: σ is too uncertain to act on.
+    TooFew = 1,
+    /// Enough points for a roughness estimate.
+    Valid = 2,
+}
+
+/// The parameters of the roughness method. Start from `ri_config_default()`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ri_config {
+    /// Edge length of a square grid cell (metres). Smaller cells show more detail but
+    /// hold fewer points far from the sensor.
+    pub cell_size_m: f32,
+    /// The vehicle's ground clearance h (metres): RI = σ / h.
+    pub clearance_m: f32,
+    /// Fewest points for a cell to be valid (default 30, the point from which the
+    /// t-distribution is close to the normal one). At least 2.
+    pub min_points: u32,
+}
+
+/// What happened to the points of one `ri_grid_ingest` call. Always
+/// `points_in = non_finite + out_of_grid + cell_full + accepted`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct ri_ingest_stats {
+    /// Points offered.
+    pub points_in: u64,
+    /// Points with a NaN or infinite coordinate (rejected; e.g. SR4000 pixels the
+    /// driver marked invalid).
+    pub non_finite: u64,
+    /// Points outside the grid's cells, or more than 10 km above or below the map
+    /// origin (rejected).
+    pub out_of_grid: u64,
+    /// Points that fell in a cell whose count was already `UINT32_MAX` (rejected).
+    pub cell_full: u64,
+    /// Points added to a cell.
+    pub accepted: u64,
+}
+
+/// One cell's read-out, from `ri_grid_cell`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ri_cell {
+    /// Empty, too few points, or valid.
+    pub state: ri_cell_state,
+    /// Points in the cell.
+    pub count: u32,
+    /// Roughness index σ / h (dimensionless); NaN unless the cell is valid.
+    pub ri: f32,
+    /// Mean elevation (map-frame z, metres); NaN unless the cell is valid.
+    pub mean_m: f32,
+    /// Sample standard deviation of elevation (n − 1, metres); NaN unless valid.
+    pub std_m: f32,
+}
+
+/// Where a grid lies in the map, from `ri_grid_geometry`. Cell `(col, row)` covers
+/// map x in `[origin_m[0] + col * cell_size_m, + cell_size_m)` and likewise y;
+/// flat buffers are row-major, `index = row * cols + col`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ri_geometry {
+    /// Number of columns (along map x).
+    pub cols: u32,
+    /// Number of rows (along map y).
+    pub rows: u32,
+    /// Cell edge length (metres).
+    pub cell_size_m: f32,
+    /// Map-frame x, y of the outer corner of cell (0, 0) (metres).
+    pub origin_m: [f32; 2],
+}
+
+/// Counts over a whole grid, from `ri_grid_summary`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ri_summary {
+    /// Cells with no point.
+    pub empty: u32,
+    /// Cells with fewer than `min_points` points.
+    pub too_few: u32,
+    /// Valid cells.
+    pub valid: u32,
+    /// Largest RI over valid cells; NaN if there are none.
+    pub max_ri: f32,
+    /// Mean RI over valid cells; NaN if there are none.
+    pub mean_ri: f32,
+}
+
+/// A roughness grid (opaque). It lives at the start of the memory given to
+/// `ri_grid_init` (or allocated by `ri_grid_new`), with its cells right after it.
+pub struct ri_grid {
+    /// [`GRID_MAGIC`] while the grid is live: catches uninitialised or freed handles.
+    magic: u64,
+    /// Bytes to give back to the allocator (`ri_grid_new`); 0 for caller memory.
+    heap_size: usize,
+    grid: Grid<CallerCells>,
+}
+
+const GRID_MAGIC: u64 = 0x7269_5f67_7269_6431; // "ri_grid1"
+
+/// The cells of a grid in memory the caller provided, right after the `ri_grid`.
+///
+/// Invariant: `ptr` points to `len` initialised `Welford`s that stay valid, and are
+/// reached only through this grid, for as long as the grid is used (the caller's
+/// promise in `ri_grid_init`).
+struct CallerCells {
+    ptr: NonNull<Welford>,
+    len: usize,
+}
+
+impl CellStorage for CallerCells {
+    type Cell = Welford;
+    fn cells(&self) -> &[Welford] {
+        // SAFETY: the struct invariant.
+        unsafe { core::slice::from_raw_parts(self.ptr.as_ptr(), self.len) }
+    }
+    fn cells_mut(&mut self) -> &mut [Welford] {
+        // SAFETY: the struct invariant; `&mut self` makes the borrow exclusive.
+        unsafe { core::slice::from_raw_parts_mut(self.ptr.as_ptr(), self.len) }
+    }
+}
+
+/// Offset of the first cell from the start of the storage.
+const CELLS_OFFSET: usize = size_of::<ri_grid>().next_multiple_of(align_of::<Welford>());
+
+const _: () = {
+    assert!(align_of::<ri_grid>() <= RI_GRID_ALIGN);
+    assert!(RI_GRID_ALIGN % align_of::<Welford>() == 0);
+    assert!(CellKind::Empty as u32 == ri_cell_state::Empty as u32);
+    assert!(CellKind::TooFew as u32 == ri_cell_state::TooFew as u32);
+    assert!(CellKind::Valid as u32 == ri_cell_state::Valid as u32);
+};
+
+impl From<ConfigError> for ri_status {
+    fn from(e: ConfigError) -> Self {
+        match e {
+            ConfigError::CellSize => ri_status::CellSize,
+            ConfigError::Clearance => ri_status::Clearance,
+            ConfigError::MinPoints => ri_status::MinPoints,
+            ConfigError::Dimensions => ri_status::Dimensions,
+            ConfigError::Origin => ri_status::Origin,
+            ConfigError::CellBuffer => ri_status::StorageTooSmall,
+        }
+    }
+}
+
+impl From<FrameError> for ri_status {
+    fn from(e: FrameError) -> Self {
+        match e {
+            FrameError::NonFinite => ri_status::TransformNonFinite,
+            FrameError::NotAffine => ri_status::TransformNotAffine,
+            FrameError::NotRigid => ri_status::TransformNotRigid,
+        }
+    }
+}
+
+impl From<IngestError> for ri_status {
+    fn from(e: IngestError) -> Self {
+        match e {
+            IngestError::StrideTooSmall { .. } => ri_status::StrideTooSmall,
+            // The slice lengths are computed from n and the stride here, so these
+            // cannot happen; if they ever did, "too large" is the honest family.
+            IngestError::BufferTooShort { .. }
+            | IngestError::NotMultipleOf3 { .. }
+            | IngestError::LengthMismatch { .. } => ri_status::InputTooLarge,
+        }
+    }
+}
+
+impl From<ReadoutError> for ri_status {
+    fn from(e: ReadoutError) -> Self {
+        match e {
+            ReadoutError::BufferTooSmall { .. } => ri_status::BufferTooSmall,
+            ReadoutError::OutsideGrid => ri_status::OutsideGrid,
+            ReadoutError::NotValid => ri_status::CellNotValid,
+            ReadoutError::Probability => ri_status::Probability,
+        }
+    }
+}
+
+impl From<ri_config> for Config {
+    fn from(c: ri_config) -> Self {
+        Config {
+            cell_size_m: c.cell_size_m,
+            clearance_m: c.clearance_m,
+            min_points: c.min_points,
+        }
+    }
+}
+
+impl From<Config> for ri_config {
+    fn from(c: Config) -> Self {
+        ri_config {
+            cell_size_m: c.cell_size_m,
+            clearance_m: c.clearance_m,
+            min_points: c.min_points,
+        }
+    }
+}
+
+impl From<IngestStats> for ri_ingest_stats {
+    fn from(s: IngestStats) -> Self {
+        ri_ingest_stats {
+            points_in: s.points_in,
+            non_finite: s.non_finite,
+            out_of_grid: s.out_of_grid,
+            cell_full: s.cell_full,
+            accepted: s.accepted,
+        }
+    }
+}
+
+impl From<CellState> for ri_cell {
+    fn from(s: CellState) -> Self {
+        match s {
+            CellState::Empty => ri_cell {
+                state: ri_cell_state::Empty,
+                count: 0,
+                ri: f32::NAN,
+                mean_m: f32::NAN,
+                std_m: f32::NAN,
+            },
+            CellState::TooFew { n } => ri_cell {
+                state: ri_cell_state::TooFew,
+                count: n,
+                ri: f32::NAN,
+                mean_m: f32::NAN,
+                std_m: f32::NAN,
+            },
+            CellState::Valid {
+                ri,
+                n,
+                mean_m,
+                std_m,
+            } => ri_cell {
+                state: ri_cell_state::Valid,
+                count: n,
+                ri,
+                mean_m,
+                std_m,
+            },
+        }
+    }
+}
+
+/// Runs the body of an export; on hosted builds a panic becomes `RI_STATUS_PANIC`
+/// instead of unwinding into C (on bare metal the panic handler halts).
+fn guard(body: impl FnOnce() -> Result<(), ri_status>) -> ri_status {
+    #[cfg(feature = "std")]
+    let result = std::panic::catch_unwind(core::panic::AssertUnwindSafe(body))
+        .unwrap_or(Err(ri_status::Panic));
+    #[cfg(not(feature = "std"))]
+    let result = body();
+    match result {
+        Ok(()) => ri_status::Ok,
+        Err(status) => status,
+    }
+}
+
+/// `Some(&T)` for a non-NULL pointer.
+///
+/// # Safety
+/// A non-NULL `p` must point to a valid, initialised `T` for `'a`.
+unsafe fn arg<'a, T>(p: *const T) -> Result<&'a T, ri_status> {
+    // SAFETY: the caller's promise.
+    unsafe { p.as_ref() }.ok_or(ri_status::NullArgument)
+}
+
+/// Checks a handle: non-NULL, aligned, and marked live.
+fn check_handle(grid: *const ri_grid) -> Result<(), ri_status> {
+    if grid.is_null() {
+        return Err(ri_status::NullArgument);
+    }
+    if (grid as usize) % align_of::<ri_grid>() != 0 {
+        return Err(ri_status::InvalidGrid);
+    }
+    // SAFETY: the exports' contract makes a non-NULL handle point to at least a
+    // readable `ri_grid`-sized block; read the marker without asserting the rest.
+    let magic = unsafe { ptr::addr_of!((*grid).magic).read() };
+    if magic != GRID_MAGIC {
+        return Err(ri_status::InvalidGrid);
+    }
+    Ok(())
+}
+
+/// # Safety
+/// `grid` must be NULL or point to memory of at least `ri_grid` size that is a live
+/// grid or carries no grid marker, and no other reference to it may be live.
+unsafe fn grid_ref<'a>(grid: *const ri_grid) -> Result<&'a Grid<CallerCells>, ri_status> {
+    check_handle(grid)?;
+    // SAFETY: checked live above; the caller's contract covers the rest.
+    Ok(unsafe { &(*grid).grid })
+}
+
+/// # Safety
+/// As [`grid_ref`], and no other reference to the grid may be live.
+unsafe fn grid_mut<'a>(grid: *mut ri_grid) -> Result<&'a mut Grid<CallerCells>, ri_status> {
+    check_handle(grid)?;
+    // SAFETY: checked live above; the caller's contract covers the rest.
+    Ok(unsafe { &mut (*grid).grid })
+}
+
+/// Writes an out-parameter (the caller has checked it for NULL).
+///
+/// # Safety
+/// `out` must be valid for writing a `T`.
+unsafe fn put<T>(out: *mut T, value: T) {
+    // SAFETY: the caller's promise. `write` does not drop (or read) the old value,
+    // which may be uninitialised memory.
+    unsafe { out.write(value) }
+}
+
+/// Fails with `RI_STATUS_NULL_ARGUMENT` if any pointer is NULL.
+fn non_null(pointers: &[bool]) -> Result<(), ri_status> {
+    if pointers.iter().any(|&is_null| is_null) {
+        Err(ri_status::NullArgument)
+    } else {
+        Ok(())
+    }
+}
+
+/// A sentence describing a status code (static, NUL-terminated, never NULL; unknown
+/// codes give "unknown ri_status").
+///
+/// Takes a plain `uint32_t` so that any value, even one not in `ri_status`, is safe
+/// to pass.
+///
+/// # Safety
+/// None: any value may be passed. The returned string must not be freed or written.
+#[no_mangle]
+pub unsafe extern "C" fn ri_status_str(status: u32) -> *const c_char {
+    let s: &'static core::ffi::CStr = match status {
+        0 => c"ok",
+        1 => c"a required pointer argument was NULL",
+        2 => c"the grid handle does not point to a live grid",
+        3 => c"cell_size_m must be finite and > 0 (metres) and cannot change on a live grid",
+        4 => c"clearance_m must be finite and > 0 (metres)",
+        5 => c"min_points must be >= 2",
+        6 => c"cols and rows must be >= 1, cols * rows must fit uint32_t, and grids must match in shape",
+        7 => c"the grid origin must be finite and the grid extent must fit float",
+        8 => c"the storage is smaller than ri_grid_storage_size(cols, rows)",
+        9 => c"the storage is not aligned to RI_GRID_ALIGN bytes",
+        10 => c"out of memory",
+        11 => c"transform entries must all be finite",
+        12 => c"the bottom row of a 4x4 transform must be [0, 0, 0, 1]",
+        13 => c"the rotation part must be orthonormal with determinant +1 (no scale or shear)",
+        14 => c"stride_bytes must be >= 4 (one float)",
+        15 => c"n points at stride_bytes describe more memory than can exist",
+        16 => c"the output buffer is too small; *out_needed holds the length needed",
+        17 => c"cell index outside the grid",
+        18 => c"the cell has fewer than min_points points, so no RI",
+        19 => c"probability must be in (0, 1)",
+        20 => c"destination and source are the same grid",
+        21 => c"a panic was caught at the C boundary (a bug in ri)",
+        _ => c"unknown ri_status",
+    };
+    s.as_ptr()
+}
+
+/// The library version, e.g. "0.1.0" (static, NUL-terminated, never NULL).
+///
+/// # Safety
+/// None. The returned string must not be freed or written.
+#[no_mangle]
+pub unsafe extern "C" fn ri_version() -> *const c_char {
+    concat!(env!("CARGO_PKG_VERSION"), "\0").as_ptr().cast()
+}
+
+/// The paper's reference setting: 0.2 m cells, 0.09 m clearance, 30 points per cell.
+///
+/// # Safety
+/// None.
+#[no_mangle]
+pub unsafe extern "C" fn ri_config_default() -> ri_config {
+    Config::PAPER.into()
+}
+
+/// Checks every field of `config`: `RI_STATUS_OK`, or `RI_STATUS_CELL_SIZE`,
+/// `RI_STATUS_CLEARANCE`, `RI_STATUS_MIN_POINTS`, `RI_STATUS_NULL_ARGUMENT`.
+///
+/// # Safety
+/// `config` must be NULL or point to a readable `ri_config`.
+#[no_mangle]
+pub unsafe extern "C" fn ri_config_validate(config: *const ri_config) -> ri_status {
+    guard(|| {
+        // SAFETY: the caller's contract.
+        let config = unsafe { arg(config) }?;
+        Config::from(*config).validate()?;
+        Ok(())
+    })
+}
+
+/// Bytes of storage a `cols` × `rows` grid needs (the handle and its cells), for
+/// `ri_grid_init`. Returns 0 if `cols` or `rows` is 0 or the size does not fit.
+/// The storage must also be aligned to `RI_GRID_ALIGN`.
+///
+/// # Safety
+/// None.
+#[no_mangle]
+pub unsafe extern "C" fn ri_grid_storage_size(cols: u32, rows: u32) -> usize {
+    storage_bytes(cols, rows).unwrap_or(0)
+}
+
+/// The storage size in bytes, `Err(Dimensions)` for a shape core refuses or a size
+/// beyond `isize::MAX`.
+fn storage_bytes(cols: u32, rows: u32) -> Result<usize, ri_status> {
+    // The shape rule is core's: any valid cell size and origin give the same verdict.
+    let cells = GridGeometry::new(cols, rows, 1.0, [0.0, 0.0])?.cell_count();
+    cells
+        .checked_mul(size_of::<Welford>())
+        .and_then(|b| b.checked_add(CELLS_OFFSET))
+        .filter(|&b| b <= isize::MAX as usize)
+        .ok_or(ri_status::Dimensions)
+}
+
+/// Places a grid in `storage`: validates everything, then resets the cells and writes
+/// the handle. Returns the handle (which equals `storage`).
+///
+/// # Safety
+/// `storage` must be valid for reads and writes of `storage_size` bytes.
+unsafe fn place_grid(
+    storage: *mut u8,
+    storage_size: usize,
+    cols: u32,
+    rows: u32,
+    config: Config,
+    origin_m: [f32; 2],
+    heap_size: usize,
+) -> Result<NonNull<ri_grid>, ri_status> {
+    config.validate()?;
+    GridGeometry::new(cols, rows, config.cell_size_m, origin_m)?;
+    let needed = storage_bytes(cols, rows)?;
+    if (storage as usize) % RI_GRID_ALIGN != 0 {
+        return Err(ri_status::StorageMisaligned);
+    }
+    if storage_size < needed {
+        return Err(ri_status::StorageTooSmall);
+    }
+    let handle = NonNull::new(storage.cast::<ri_grid>()).ok_or(ri_status::NullArgument)?;
+    let len = needed.saturating_sub(CELLS_OFFSET) / size_of::<Welford>();
+    // SAFETY: `CELLS_OFFSET + len * size_of::<Welford>() <= storage_size` and the
+    // alignment was checked (RI_GRID_ALIGN is a multiple of Welford's).
+    let first = unsafe { storage.add(CELLS_OFFSET) }.cast::<Welford>();
+    for i in 0..len {
+        // SAFETY: in bounds (above). Initialise before any slice is formed over the
+        // cells: the caller's memory may be uninitialised.
+        unsafe { first.add(i).write(Welford::EMPTY) };
+    }
+    let cells = CallerCells {
+        ptr: NonNull::new(first).ok_or(ri_status::NullArgument)?,
+        len,
+    };
+    let grid = Grid::with_storage(cells, cols, rows, config, origin_m)?;
+    // SAFETY: aligned, in bounds, and `write` does not drop whatever was there.
+    unsafe {
+        handle.as_ptr().write(ri_grid {
+            magic: GRID_MAGIC,
+            heap_size,
+            grid,
+        })
+    };
+    Ok(handle)
+}
+
+/// Places a `cols` × `rows` grid in caller-provided memory; nothing is allocated.
+/// Cell (0, 0) has its outer corner at map `(origin_x_m, origin_y_m)`; extrinsics and
+/// pose start as identity. On success `*out_grid` is the handle (equal to `storage`).
+///
+/// Errors: `RI_STATUS_NULL_ARGUMENT`; the config errors of `ri_config_validate`;
+/// `RI_STATUS_DIMENSIONS`, `RI_STATUS_ORIGIN`; `RI_STATUS_STORAGE_MISALIGNED` unless
+/// `storage` is aligned to `RI_GRID_ALIGN`; `RI_STATUS_STORAGE_TOO_SMALL` if
+/// `storage_size < ri_grid_storage_size(cols, rows)`.
+///
+/// The grid needs no teardown: when done, reuse or release the memory.
+///
+/// # Safety
+/// `storage` must be valid for reads and writes of `storage_size` bytes, and must
+/// stay valid, and be used only through the returned handle, while the grid is used.
+/// `config` and `out_grid` must be NULL or valid for reading / writing one value.
+#[no_mangle]
+pub unsafe extern "C" fn ri_grid_init(
+    storage: *mut core::ffi::c_void,
+    storage_size: usize,
+    cols: u32,
+    rows: u32,
+    config: *const ri_config,
+    origin_x_m: f32,
+    origin_y_m: f32,
+    out_grid: *mut *mut ri_grid,
+) -> ri_status {
+    guard(|| {
+        non_null(&[storage.is_null(), out_grid.is_null()])?;
+        // SAFETY: the caller's contract.
+        let config = unsafe { arg(config) }?;
+        // SAFETY: the caller's contract on `storage`.
+        let handle = unsafe {
+            place_grid(
+                storage.cast(),
+                storage_size,
+                cols,
+                rows,
+                (*config).into(),
+                [origin_x_m, origin_y_m],
+                0,
+            )
+        }?;
+        // SAFETY: checked non-NULL; the caller's contract.
+        unsafe { put(out_grid, handle.as_ptr()) };
+        Ok(())
+    })
+}
+
+/// Sets the sensor → vehicle transform (where the sensor is mounted): translation in
+/// metres, then R = Rz(yaw) · Ry(pitch) · Rx(roll) in radians. The vehicle frame is x
+/// forward, y left, z up. Applies to the following ingests.
+///
+/// Errors: `RI_STATUS_NULL_ARGUMENT`, `RI_STATUS_INVALID_GRID`,
+/// `RI_STATUS_TRANSFORM_NON_FINITE` (the grid keeps its old transform).
+///
+/// # Safety
+/// `grid` must be NULL or a handle from `ri_grid_init` / `ri_grid_new` that is not
+/// in use by another thread.
+#[no_mangle]
+pub unsafe extern "C" fn ri_grid_set_extrinsics_rpy(
+    grid: *mut ri_grid,
+    x_m: f32,
+    y_m: f32,
+    z_m: f32,
+    roll_rad: f32,
+    pitch_rad: f32,
+    yaw_rad: f32,
+) -> ri_status {
+    guard(|| {
+        // SAFETY: the caller's contract.
+        let grid = unsafe { grid_mut(grid) }?;
+        grid.set_extrinsics(Extrinsics::from_translation_rpy(
+            [x_m, y_m, z_m],
+            roll_rad,
+            pitch_rad,
+            yaw_rad,
+        )?);
+        Ok(())
+    })
+}
+
+/// Reads 16 floats, a row-major 4 × 4 homogeneous matrix (translation in elements
+/// 3, 7, 11).
+///
+/// # Safety
+/// `m` must be NULL or valid for reading 16 floats.
+unsafe fn matrix_arg<'a>(m: *const f32) -> Result<&'a [f32; 16], ri_status> {
+    // SAFETY: the caller's promise; `[f32; 16]` has the alignment of `f32`.
+    unsafe { arg(m.cast::<[f32; 16]>()) }
+}
+
+/// Sets the sensor → vehicle transform from a row-major 4 × 4 matrix `m` (16 floats,
+/// translation in `m[3]`, `m[7]`, `m[11]`, metres). It must be rigid.
+///
+/// Errors: `RI_STATUS_NULL_ARGUMENT`, `RI_STATUS_INVALID_GRID`,
+/// `RI_STATUS_TRANSFORM_NON_FINITE`, `RI_STATUS_TRANSFORM_NOT_AFFINE`,
+/// `RI_STATUS_TRANSFORM_NOT_RIGID` (the grid keeps its old transform).
+///
+/// # Safety
+/// `grid` as for `ri_grid_set_extrinsics_rpy`; `m` must be NULL or valid for reading
+/// 16 floats.
+#[no_mangle]
+pub unsafe extern "C" fn ri_grid_set_extrinsics_matrix(
+    grid: *mut ri_grid,
+    m: *const f32,
+) -> ri_status {
+    guard(|| {
+        // SAFETY: the caller's contract.
+        let m = unsafe { matrix_arg(m) }?;
+        // SAFETY: the caller's contract.
+        let grid = unsafe { grid_mut(grid) }?;
+        grid.set_extrinsics(Extrinsics::from_row_major(m)?);
+        Ok(())
+    })
+}
+
+/// Sets the vehicle → map transform (where the vehicle is), as
+/// `ri_grid_set_extrinsics_rpy`. Keep map coordinates local (metres from a nearby
+/// origin): in `float`, 300 km from the origin is resolved to only ~3 cm.
+///
+/// Errors: as `ri_grid_set_extrinsics_rpy`.
+///
+/// # Safety
+/// As `ri_grid_set_extrinsics_rpy`.
+#[no_mangle]
+pub unsafe extern "C" fn ri_grid_set_pose_rpy(
+    grid: *mut ri_grid,
+    x_m: f32,
+    y_m: f32,
+    z_m: f32,
+    roll_rad: f32,
+    pitch_rad: f32,
+    yaw_rad: f32,
+) -> ri_status {
+    guard(|| {
+        // SAFETY: the caller's contract.
+        let grid = unsafe { grid_mut(grid) }?;
+        grid.set_pose(Pose::from_translation_rpy(
+            [x_m, y_m, z_m],
+            roll_rad,
+            pitch_rad,
+            yaw_rad,
+        )?);
+        Ok(())
+    })
+}
+
+/// Sets the vehicle → map transform from a row-major 4 × 4 matrix, as
+/// `ri_grid_set_extrinsics_matrix`.
+///
+/// Errors: as `ri_grid_set_extrinsics_matrix`.
+///
+/// # Safety
+/// As `ri_grid_set_extrinsics_matrix`.
+#[no_mangle]
+pub unsafe extern "C" fn ri_grid_set_pose_matrix(grid: *mut ri_grid, m: *const f32) -> ri_status {
+    guard(|| {
+        // SAFETY: the caller's contract.
+        let m = unsafe { matrix_arg(m) }?;
+        // SAFETY: the caller's contract.
+        let grid = unsafe { grid_mut(grid) }?;
+        grid.set_pose(Pose::from_row_major(m)?);
+        Ok(())
+    })
+}
+
+/// Bytes spanned by `n` values every `stride_bytes` bytes, the last one a float.
+fn strided_len(n: usize, stride_bytes: usize) -> Result<usize, ri_status> {
+    if n == 0 {
+        return Ok(0);
+    }
+    (n - 1)
+        .checked_mul(stride_bytes)
+        .and_then(|b| b.checked_add(size_of::<f32>()))
+        .filter(|&b| b <= isize::MAX as usize)
+        .ok_or(ri_status::InputTooLarge)
+}
+
+/// Adds `n` sensor-frame points (metres): point i has coordinates
+/// `*(const float*)((const char*)x + i * stride_bytes)`, and likewise y and z. So
+/// without copying:
+///
+/// * SR4000 planar images (`SR_CoordTrfFlt` with pitch 4): three arrays, stride 4;
+/// * interleaved `float xyz[3 * n]`: `x = xyz, y = xyz + 1, z = xyz + 2`, stride 12;
+/// * PCL `pcl::PointXYZ` (16 bytes, padded): `&pts[0].x, &pts[0].y, &pts[0].z`,
+///   stride 16 (`sizeof(pcl::PointXYZ)`).
+///
+/// The floats need no particular alignment. Each point goes through
+/// pose ∘ extrinsics; NaN/inf points and points outside the grid are counted in
+/// `*out_stats` and skipped (a valid call, not an error).
+///
+/// Errors: `RI_STATUS_NULL_ARGUMENT` (all pointers are required, even for n = 0),
+/// `RI_STATUS_INVALID_GRID`, `RI_STATUS_STRIDE_TOO_SMALL` (stride < 4),
+/// `RI_STATUS_INPUT_TOO_LARGE`. On error nothing is ingested.
+///
+/// # Safety
+/// `grid` as for `ri_grid_set_extrinsics_rpy`. For n > 0, each of `x`, `y`, `z` must
+/// be valid for reading `(n - 1) * stride_bytes + 4` bytes, which must not overlap
+/// the grid's storage. `out_stats` must be NULL or valid for writing.
+#[no_mangle]
+pub unsafe extern "C" fn ri_grid_ingest(
+    grid: *mut ri_grid,
+    x: *const f32,
+    y: *const f32,
+    z: *const f32,
+    n: usize,
+    stride_bytes: usize,
+    out_stats: *mut ri_ingest_stats,
+) -> ri_status {
+    guard(|| {
+        non_null(&[x.is_null(), y.is_null(), z.is_null(), out_stats.is_null()])?;
+        // SAFETY: the caller's contract.
+        let grid = unsafe { grid_mut(grid) }?;
+        let len = strided_len(n, stride_bytes)?;
+        // SAFETY: non-NULL, readable for `len` bytes (the caller's contract), `u8`
+        // needs no alignment, and `len <= isize::MAX`. Shared borrows of the same
+        // memory (x, y, z inside one interleaved buffer) are fine.
+        let (xs, ys, zs) = unsafe {
+            (
+                core::slice::from_raw_parts(x.cast::<u8>(), len),
+                core::slice::from_raw_parts(y.cast::<u8>(), len),
+                core::slice::from_raw_parts(z.cast::<u8>(), len),
+            )
+        };
+        let stats = grid.ingest_strided(xs, ys, zs, n, stride_bytes)?;
+        // SAFETY: checked non-NULL; the caller's contract.
+        unsafe { put(out_stats, stats.into()) };
+        Ok(())
+    })
+}
+
+/// Empties every cell (an ego grid does this once per frame). Transforms stay.
+///
+/// Errors: `RI_STATUS_NULL_ARGUMENT`, `RI_STATUS_INVALID_GRID`.
+///
+/// # Safety
+/// As `ri_grid_set_extrinsics_rpy`.
+#[no_mangle]
+pub unsafe extern "C" fn ri_grid_clear(grid: *mut ri_grid) -> ri_status {
+    guard(|| {
+        // SAFETY: the caller's contract.
+        unsafe { grid_mut(grid) }?.clear();
+        Ok(())
+    })
+}
+
+/// The state of cell `(col, row)` (col along map x, row along map y) into `*out`.
+///
+/// Errors: `RI_STATUS_NULL_ARGUMENT`, `RI_STATUS_INVALID_GRID`, `RI_STATUS_OUTSIDE_GRID`.
+///
+/// # Safety
+/// `grid` must be NULL or a live handle not being modified by another thread; `out`
+/// must be NULL or valid for writing.
+#[no_mangle]
+pub unsafe extern "C" fn ri_grid_cell(
+    grid: *const ri_grid,
+    col: u32,
+    row: u32,
+    out: *mut ri_cell,
+) -> ri_status {
+    guard(|| {
+        non_null(&[out.is_null()])?;
+        // SAFETY: the caller's contract.
+        let grid = unsafe { grid_ref(grid) }?;
+        let state = grid.cell(col, row).ok_or(ri_status::OutsideGrid)?;
+        // SAFETY: checked non-NULL; the caller's contract.
+        unsafe { put(out, state.into()) };
+        Ok(())
+    })
+}
+
+/// Shared body of the `ri_grid_copy_*` functions.
+///
+/// # Safety
+/// As those functions.
+unsafe fn copy_out<T>(
+    grid: *const ri_grid,
+    out: *mut T,
+    out_len: usize,
+    out_needed: *mut usize,
+    write: fn(&Grid<CallerCells>, &mut [T]) -> Result<usize, ReadoutError>,
+) -> ri_status {
+    guard(|| {
+        non_null(&[out.is_null(), out_needed.is_null()])?;
+        // SAFETY: the caller's contract.
+        let grid = unsafe { grid_ref(grid) }?;
+        let needed = grid.geometry().cell_count();
+        // SAFETY: checked non-NULL. Written on this error too: see the docs.
+        unsafe { put(out_needed, needed) };
+        if out_len < needed {
+            return Err(ri_status::BufferTooSmall);
+        }
+        // SAFETY: `out` holds `out_len >= needed` elements (the caller's contract);
+        // `needed` elements of a live grid's size fit `isize`. Only `needed` are
+        // borrowed, so a buffer with a generous `out_len` is never over-borrowed.
+        let slice = unsafe { core::slice::from_raw_parts_mut(out, needed) };
+        write(grid, slice)?;
+        Ok(())
+    })
+}
+
+/// Copies the RI of every cell into `out[0 .. cols * rows]`, row-major
+/// (`index = row * cols + col`); NaN where a cell is not valid.
+///
+/// `*out_needed` is set to `cols * rows` on success and on
+/// `RI_STATUS_BUFFER_TOO_SMALL` (then `out` is untouched), so a caller can ask with
+/// `out_len = 0` and a dummy non-NULL `out`.
+///
+/// Errors: `RI_STATUS_NULL_ARGUMENT`, `RI_STATUS_INVALID_GRID`,
+/// `RI_STATUS_BUFFER_TOO_SMALL`.
+///
+/// # Safety
+/// `grid` as for `ri_grid_cell`; `out` must be NULL or valid for writing `out_len`
+/// elements; `out_needed` must be NULL or valid for writing.
+#[no_mangle]
+pub unsafe extern "C" fn ri_grid_copy_ri(
+    grid: *const ri_grid,
+    out: *mut f32,
+    out_len: usize,
+    out_needed: *mut usize,
+) -> ri_status {
+    // SAFETY: the caller's contract.
+    unsafe { copy_out(grid, out, out_len, out_needed, |g, o| g.write_ri(o)) }
+}
+
+/// Copies the point count of every cell, as `ri_grid_copy_ri`.
+///
+/// # Safety
+/// As `ri_grid_copy_ri`.
+#[no_mangle]
+pub unsafe extern "C" fn ri_grid_copy_counts(
+    grid: *const ri_grid,
+    out: *mut u32,
+    out_len: usize,
+    out_needed: *mut usize,
+) -> ri_status {
+    // SAFETY: the caller's contract.
+    unsafe { copy_out(grid, out, out_len, out_needed, |g, o| g.write_counts(o)) }
+}
+
+/// Copies the mean elevation of every cell (metres; NaN where not valid), as
+/// `ri_grid_copy_ri`.
+///
+/// # Safety
+/// As `ri_grid_copy_ri`.
+#[no_mangle]
+pub unsafe extern "C" fn ri_grid_copy_mean_m(
+    grid: *const ri_grid,
+    out: *mut f32,
+    out_len: usize,
+    out_needed: *mut usize,
+) -> ri_status {
+    // SAFETY: the caller's contract.
+    unsafe { copy_out(grid, out, out_len, out_needed, |g, o| g.write_mean_m(o)) }
+}
+
+/// Copies the elevation standard deviation of every cell (metres; NaN where not
+/// valid), as `ri_grid_copy_ri`.
+///
+/// # Safety
+/// As `ri_grid_copy_ri`.
+#[no_mangle]
+pub unsafe extern "C" fn ri_grid_copy_std_m(
+    grid: *const ri_grid,
+    out: *mut f32,
+    out_len: usize,
+    out_needed: *mut usize,
+) -> ri_status {
+    // SAFETY: the caller's contract.
+    unsafe { copy_out(grid, out, out_len, out_needed, |g, o| g.write_std_m(o)) }
+}
+
+/// Copies the `ri_cell_state` of every cell as one byte each (0 empty, 1 too few,
+/// 2 valid), as `ri_grid_copy_ri`.
+///
+/// # Safety
+/// As `ri_grid_copy_ri`.
+#[no_mangle]
+pub unsafe extern "C" fn ri_grid_copy_states(
+    grid: *const ri_grid,
+    out: *mut u8,
+    out_len: usize,
+    out_needed: *mut usize,
+) -> ri_status {
+    // SAFETY: the caller's contract.
+    unsafe { copy_out(grid, out, out_len, out_needed, |g, o| g.write_states(o)) }
+}
+
+/// Probabilistic maximum step height of a valid cell (metres): the width of the
+/// central `probability` band of its elevations, 2 · z((1 + p) / 2) · σ (3.92 σ for
+/// p = 0.95), into `*out_m`.
+///
+/// Errors: `RI_STATUS_NULL_ARGUMENT`, `RI_STATUS_INVALID_GRID`,
+/// `RI_STATUS_OUTSIDE_GRID`, `RI_STATUS_CELL_NOT_VALID`, `RI_STATUS_PROBABILITY`.
+///
+/// # Safety
+/// As `ri_grid_cell`.
+#[no_mangle]
+pub unsafe extern "C" fn ri_grid_step_height_m(
+    grid: *const ri_grid,
+    col: u32,
+    row: u32,
+    probability: f32,
+    out_m: *mut f32,
+) -> ri_status {
+    guard(|| {
+        non_null(&[out_m.is_null()])?;
+        // SAFETY: the caller's contract.
+        let h = unsafe { grid_ref(grid) }?.step_height_m(col, row, probability)?;
+        // SAFETY: checked non-NULL; the caller's contract.
+        unsafe { put(out_m, h) };
+        Ok(())
+    })
+}
+
+/// Upper confidence bound on a valid cell's RI at `confidence` (e.g. 0.95), from the
+/// χ² distribution of the sample variance of its n points, into `*out_ri`. Few points
+/// give a wide bound (30 points at 0.95: 1.28 × RI).
+///
+/// Errors: as `ri_grid_step_height_m`.
+///
+/// # Safety
+/// As `ri_grid_cell`.
+#[no_mangle]
+pub unsafe extern "C" fn ri_grid_ri_upper_bound(
+    grid: *const ri_grid,
+    col: u32,
+    row: u32,
+    confidence: f32,
+    out_ri: *mut f32,
+) -> ri_status {
+    guard(|| {
+        non_null(&[out_ri.is_null()])?;
+        // SAFETY: the caller's contract.
+        let b = unsafe { grid_ref(grid) }?.ri_upper_bound(col, row, confidence)?;
+        // SAFETY: checked non-NULL; the caller's contract.
+        unsafe { put(out_ri, b) };
+        Ok(())
+    })
+}
+
+/// Counts of empty / too-few / valid cells and the RI range, into `*out`.
+///
+/// Errors: `RI_STATUS_NULL_ARGUMENT`, `RI_STATUS_INVALID_GRID`.
+///
+/// # Safety
+/// As `ri_grid_cell`.
+#[no_mangle]
+pub unsafe extern "C" fn ri_grid_summary(grid: *const ri_grid, out: *mut ri_summary) -> ri_status {
+    guard(|| {
+        non_null(&[out.is_null()])?;
+        // SAFETY: the caller's contract.
+        let s = unsafe { grid_ref(grid) }?.summary();
+        let summary = ri_summary {
+            empty: s.empty,
+            too_few: s.too_few,
+            valid: s.valid,
+            max_ri: s.max_ri.unwrap_or(f32::NAN),
+            mean_ri: s.mean_ri.unwrap_or(f32::NAN),
+        };
+        // SAFETY: checked non-NULL; the caller's contract.
+        unsafe { put(out, summary) };
+        Ok(())
+    })
+}
+
+/// The grid's shape and placement in the map, into `*out` (the origin moves with
+/// `ri_grid_scroll` / `ri_grid_follow`).
+///
+/// Errors: `RI_STATUS_NULL_ARGUMENT`, `RI_STATUS_INVALID_GRID`.
+///
+/// # Safety
+/// As `ri_grid_cell`.
+#[no_mangle]
+pub unsafe extern "C" fn ri_grid_geometry(
+    grid: *const ri_grid,
+    out: *mut ri_geometry,
+) -> ri_status {
+    guard(|| {
+        non_null(&[out.is_null()])?;
+        // SAFETY: the caller's contract.
+        let g = *unsafe { grid_ref(grid) }?.geometry();
+        let geometry = ri_geometry {
+            cols: g.cols(),
+            rows: g.rows(),
+            cell_size_m: g.cell_size_m(),
+            origin_m: g.origin_m(),
+        };
+        // SAFETY: checked non-NULL; the caller's contract.
+        unsafe { put(out, geometry) };
+        Ok(())
+    })
+}
+
+/// The grid's configuration, into `*out`.
+///
+/// Errors: `RI_STATUS_NULL_ARGUMENT`, `RI_STATUS_INVALID_GRID`.
+///
+/// # Safety
+/// As `ri_grid_cell`.
+#[no_mangle]
+pub unsafe extern "C" fn ri_grid_get_config(
+    grid: *const ri_grid,
+    out: *mut ri_config,
+) -> ri_status {
+    guard(|| {
+        non_null(&[out.is_null()])?;
+        // SAFETY: the caller's contract.
+        let config = *unsafe { grid_ref(grid) }?.config();
+        // SAFETY: checked non-NULL; the caller's contract.
+        unsafe { put(out, config.into()) };
+        Ok(())
+    })
+}
+
+/// Changes clearance and `min_points` (read-out settings: accumulated points stay).
+/// `config->cell_size_m` must equal the grid's (else `RI_STATUS_CELL_SIZE`).
+///
+/// Errors: `RI_STATUS_NULL_ARGUMENT`, `RI_STATUS_INVALID_GRID`, the config errors.
+///
+/// # Safety
+/// `grid` as for `ri_grid_set_extrinsics_rpy`; `config` must be NULL or readable.
+#[no_mangle]
+pub unsafe extern "C" fn ri_grid_set_config(
+    grid: *mut ri_grid,
+    config: *const ri_config,
+) -> ri_status {
+    guard(|| {
+        // SAFETY: the caller's contract.
+        let config = unsafe { arg(config) }?;
+        // SAFETY: the caller's contract.
+        unsafe { grid_mut(grid) }?.set_config((*config).into())?;
+        Ok(())
+    })
+}
+
+/// Moves the grid over the map by whole cells (a rolling world-fixed map): logical
+/// cell (c, r) afterwards covers the ground that (c + d_cols, r + d_rows) covered
+/// before. Cells that stay in view keep their points; those coming into view start
+/// empty.
+///
+/// Errors: `RI_STATUS_NULL_ARGUMENT`, `RI_STATUS_INVALID_GRID`, `RI_STATUS_ORIGIN`
+/// (the new origin would not be finite; nothing changed).
+///
+/// # Safety
+/// As `ri_grid_set_extrinsics_rpy`.
+#[no_mangle]
+pub unsafe extern "C" fn ri_grid_scroll(grid: *mut ri_grid, d_cols: i32, d_rows: i32) -> ri_status {
+    guard(|| {
+        // SAFETY: the caller's contract.
+        if unsafe { grid_mut(grid) }?.scroll(d_cols, d_rows) {
+            Ok(())
+        } else {
+            Err(ri_status::Origin)
+        }
+    })
+}
+
+/// Scrolls so that map point `(x_m, y_m)` (typically the vehicle) lies in the grid's
+/// central cell; call it every frame for a rolling map. The shift made is written to
+/// `*out_d_cols`, `*out_d_rows` (0, 0 if none was needed or possible).
+///
+/// Errors: `RI_STATUS_NULL_ARGUMENT`, `RI_STATUS_INVALID_GRID`.
+///
+/// # Safety
+/// As `ri_grid_set_extrinsics_rpy`; the out-pointers must be NULL or writable.
+#[no_mangle]
+pub unsafe extern "C" fn ri_grid_follow(
+    grid: *mut ri_grid,
+    x_m: f32,
+    y_m: f32,
+    out_d_cols: *mut i32,
+    out_d_rows: *mut i32,
+) -> ri_status {
+    guard(|| {
+        non_null(&[out_d_cols.is_null(), out_d_rows.is_null()])?;
+        // SAFETY: the caller's contract.
+        let (dc, dr) = unsafe { grid_mut(grid) }?.follow(x_m, y_m);
+        // SAFETY: checked non-NULL; the caller's contract.
+        unsafe {
+            put(out_d_cols, dc);
+            put(out_d_rows, dr);
+        }
+        Ok(())
+    })
+}
+
+/// Folds every cell of `src` into `dst`, as if `dst` had seen all of `src`'s points
+/// (tiles, or grids filled on several threads — one grid per thread, then merge).
+/// Both must have the same geometry. `*out_overflowed` receives the number of cells
+/// that could not merge because their count would overflow (normally 0).
+///
+/// Errors: `RI_STATUS_NULL_ARGUMENT`, `RI_STATUS_INVALID_GRID`, `RI_STATUS_SAME_GRID`,
+/// `RI_STATUS_DIMENSIONS` (geometries differ; nothing changed).
+///
+/// # Safety
+/// `dst` as for `ri_grid_set_extrinsics_rpy`, `src` as for `ri_grid_cell`; their
+/// storages must not overlap. `out_overflowed` must be NULL or writable.
+#[no_mangle]
+pub unsafe extern "C" fn ri_grid_merge(
+    dst: *mut ri_grid,
+    src: *const ri_grid,
+    out_overflowed: *mut u32,
+) -> ri_status {
+    guard(|| {
+        non_null(&[out_overflowed.is_null()])?;
+        if ptr::eq(dst.cast_const(), src) && !dst.is_null() {
+            return Err(ri_status::SameGrid);
+        }
+        // SAFETY: the caller's contract; distinct grids (checked above).
+        let src = unsafe { grid_ref(src) }?;
+        // SAFETY: as above.
+        let dst = unsafe { grid_mut(dst) }?;
+        let overflowed = dst.merge_from(src)?;
+        // SAFETY: checked non-NULL; the caller's contract.
+        unsafe { put(out_overflowed, overflowed) };
+        Ok(())
+    })
+}
+
+#[cfg(all(not(feature = "std"), target_os = "none"))]
+#[panic_handler]
+fn panic(_: &core::panic::PanicInfo<'_>) -> ! {
+    // Only in the bare-metal staticlib. ri-core is written not to panic; if it ever
+    // did, halting is the one safe thing a C firmware can expect (its watchdog resets).
+    loop {
+        core::hint::spin_loop();
+    }
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,1 @@
+//! Calls the exports the way C does, NULLs and all.
