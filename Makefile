@@ -46,3 +46,7 @@ baremetal:
 
 bench:
 	$(CARGO) bench -p ri-core --bench ingest
+
+# The README's main command: a simulated SR4000 drive over four terrains.
+demo:
+	$(CARGO) run --release --locked -p ri-cli -- demo

@@ -81,3 +81,8 @@ pub use welford::{Accumulator, Welford};
 
 /// Re-export of `glam`, so callers can build transforms without pinning it themselves.
 pub use glam;
+
+/// The README's Rust example, compiled and run as a doctest.
+#[cfg(doctest)]
+#[doc = include_str!("../../README.md")]
+pub struct ReadmeDoctests;
