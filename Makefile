@@ -16,9 +16,9 @@ TEST_TARGETS :=
 
 -include mk/*.mk
 
-.PHONY: test setup setup-rust fmt-check clippy rust-test baremetal bench demo $(SETUP_TARGETS) $(TEST_TARGETS)
+.PHONY: test setup setup-rust fmt-check clippy rust-test baremetal no-panic bench demo $(SETUP_TARGETS) $(TEST_TARGETS)
 
-test: setup fmt-check clippy rust-test baremetal $(TEST_TARGETS)
+test: setup fmt-check clippy rust-test baremetal no-panic $(TEST_TARGETS)
 	@echo "make test: all checks passed"
 
 setup: $(SETUP_TARGETS)
@@ -43,6 +43,19 @@ rust-test:
 # The proof that ri-core is `no_std` without `alloc`: a bare-metal target has neither.
 baremetal:
 	$(CARGO) build -p ri-core --target $(BAREMETAL_TARGET) --release --locked
+
+# The proof that ri-core cannot panic: tests/no-panic calls every entry point on
+# opaque inputs with a panic handler that references an undefined symbol, so any
+# surviving panic path fails the link. The canary build adds one panic path and must
+# fail, showing the check can fail.
+NO_PANIC := cd tests/no-panic && CARGO_TARGET_DIR=../../target/no-panic $(CARGO) build --release --locked --target $(BAREMETAL_TARGET)
+no-panic:
+	$(NO_PANIC)
+	@if $(NO_PANIC) --features canary 2>$(CURDIR)/target/no-panic-canary.log; then \
+	  echo "no-panic: the canary linked, so the check cannot detect panics"; exit 1; \
+	elif grep -q "undefined symbol: ri_core_panic_path_reached" $(CURDIR)/target/no-panic-canary.log; then \
+	  echo "no-panic: ri-core has no reachable panic path (canary correctly refused)"; \
+	else cat $(CURDIR)/target/no-panic-canary.log; exit 1; fi
 
 bench:
 	$(CARGO) bench -p ri-core --bench ingest

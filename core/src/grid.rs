@@ -467,18 +467,13 @@ impl<S: CellStorage> Grid<S> {
     /// The `K` roughest valid cells, roughest first (ties: lower index first).
     pub fn roughest<const K: usize>(&self) -> heapless::Vec<RoughCell, K> {
         let mut top: heapless::Vec<RoughCell, K> = heapless::Vec::new();
-        let cols = self.geometry.cols();
-        for (i, state) in self.states().enumerate() {
-            let CellState::Valid { ri, n, .. } = state else {
+        let cells = (0..self.geometry.rows())
+            .flat_map(|row| (0..self.geometry.cols()).map(move |col| (col, row)));
+        for (col, row) in cells {
+            let Some(CellState::Valid { ri, n, .. }) = self.cell(col, row) else {
                 continue;
             };
-            let i = i as u32;
-            let entry = RoughCell {
-                col: i % cols,
-                row: i / cols,
-                ri,
-                n,
-            };
+            let entry = RoughCell { col, row, ri, n };
             let at = top.iter().position(|c| c.ri < ri).unwrap_or(top.len());
             if at >= K {
                 continue;

@@ -1,0 +1,135 @@
+//! A bare-metal program that calls every ri-core entry point on inputs the optimiser
+//! cannot see, and whose panic handler calls a function that does not exist. If any
+//! panic path (a failed bounds check, an overflow, an `unwrap`) survives in code
+//! reachable from these calls, the link fails with an undefined reference to
+//! `ri_core_panic_path_reached`. So "ri-core never panics" is checked by the linker,
+//! not just claimed.
+#![no_std]
+#![no_main]
+
+use core::panic::PanicInfo;
+use core::ptr::{read_volatile, write_volatile};
+
+use ri_core::{Config, Extrinsics, GridView, Pose, RiGrid, Welford};
+
+extern "C" {
+    /// Deliberately undefined.
+    fn ri_core_panic_path_reached() -> !;
+}
+
+#[panic_handler]
+fn panic(_: &PanicInfo) -> ! {
+    // SAFETY: never defined, so never called: the link fails first.
+    unsafe { ri_core_panic_path_reached() }
+}
+
+static mut INPUT_F32: [f32; 64] = [0.0; 64];
+static mut INPUT_U32: [u32; 8] = [0; 8];
+static mut INPUT_BYTES: [u8; 256] = [0; 256];
+static mut SINK: f32 = 0.0;
+static mut CELLS: [Welford; 64] = [Welford::EMPTY; 64];
+static mut GRID: RiGrid<8, 8> = match RiGrid::new(Config::PAPER, [0.0, -0.8]) {
+    Ok(g) => g,
+    Err(_) => panic!("invalid static grid"),
+};
+
+/// Values the optimiser must treat as unknown.
+fn f(i: usize) -> f32 {
+    // SAFETY: single-threaded program; volatile read of a static.
+    unsafe { read_volatile(core::ptr::addr_of!(INPUT_F32).cast::<f32>().add(i % 64)) }
+}
+fn u(i: usize) -> u32 {
+    // SAFETY: as above.
+    unsafe { read_volatile(core::ptr::addr_of!(INPUT_U32).cast::<u32>().add(i % 8)) }
+}
+fn sink(v: f32) {
+    // SAFETY: as above.
+    unsafe { write_volatile(core::ptr::addr_of_mut!(SINK), v) }
+}
+
+fn exercise<S: ri_core::CellStorage<Cell = Welford>>(grid: &mut ri_core::Grid<S>) {
+    let config = Config {
+        cell_size_m: f(0),
+        clearance_m: f(1),
+        min_points: u(0),
+    };
+    let _ = grid.set_config(config);
+    if let Ok(e) = Extrinsics::from_translation_rpy([f(2), f(3), f(4)], f(5), f(6), f(7)) {
+        grid.set_extrinsics(e);
+    }
+    let mut m = [0.0_f32; 16];
+    for (i, v) in m.iter_mut().enumerate() {
+        *v = f(8 + i);
+    }
+    if let Ok(p) = Pose::from_row_major(&m) {
+        grid.set_pose(p);
+    }
+    // SAFETY: single-threaded; a shared borrow of static input data.
+    let floats: &[f32; 64] = unsafe { &*core::ptr::addr_of!(INPUT_F32) };
+    let bytes: &[u8; 256] = unsafe { &*core::ptr::addr_of!(INPUT_BYTES) };
+    let n = u(1) as usize;
+    let take = n % 65;
+    let _ = grid.ingest_xyz(&floats[..take]);
+    let (a, b) = floats.split_at(u(2) as usize % 65);
+    let _ = grid.ingest_planar(a, b, &floats[..a.len().min(b.len())]);
+    let _ = grid.ingest_strided(bytes, &bytes[4..], &bytes[8..], n, u(3) as usize);
+    let _ = grid.ingest_points([[f(20), f(21), f(22)]]);
+    let (col, row) = (u(4), u(5));
+    if let Some(state) = grid.cell(col, row) {
+        sink(state.ri().unwrap_or(0.0));
+    }
+    if let Ok(v) = grid.step_height_m(col, row, f(23)) {
+        sink(v);
+    }
+    if let Ok(v) = grid.ri_upper_bound(col, row, f(24)) {
+        sink(v);
+    }
+    let mut out_f = [0.0_f32; 64];
+    let mut out_u = [0_u32; 64];
+    let mut out_b = [0_u8; 64];
+    let len = u(6) as usize % 65;
+    let _ = grid.write_ri(&mut out_f[..len]);
+    let _ = grid.write_mean_m(&mut out_f[..len]);
+    let _ = grid.write_std_m(&mut out_f[..len]);
+    let _ = grid.write_counts(&mut out_u[..len]);
+    let _ = grid.write_states(&mut out_b[..len]);
+    sink(out_f[0] + out_u[0] as f32 + f32::from(out_b[0]));
+    let top = grid.roughest::<4>();
+    sink(top.first().map_or(0.0, |c| c.ri));
+    let s = grid.summary();
+    sink(s.max_ri.unwrap_or(0.0));
+    grid.scroll(u(7) as i32, u(0) as i32);
+    let _ = grid.follow(f(25), f(26));
+    grid.clear();
+    if let Some(p) = ri_core::stats::chi2_quantile(f64::from(f(27)), u(1)) {
+        sink(p as f32);
+    }
+    if let Some(p) = ri_core::stats::normal_quantile(f64::from(f(28))) {
+        sink(p as f32);
+    }
+    let mut w = Welford::new();
+    w.push(f(29));
+    let other = w;
+    w.merge(&other);
+    sink(w.std().unwrap_or(0.0));
+}
+
+#[no_mangle]
+pub extern "C" fn _start() -> ! {
+    // SAFETY: single-threaded program; exclusive borrows of statics, one at a time.
+    let grid = unsafe { &mut *core::ptr::addr_of_mut!(GRID) };
+    exercise(grid);
+    let cells: &mut [Welford] = unsafe { &mut *core::ptr::addr_of_mut!(CELLS) };
+    if let Ok(mut view) = GridView::with_storage(cells, u(2), u(3), Config::PAPER, [f(30), f(31)]) {
+        exercise(&mut view);
+    }
+    #[cfg(feature = "canary")]
+    {
+        // SAFETY: a shared borrow of static input; the index is unknown to the
+        // optimiser, so its bounds check (a panic path) must stay.
+        let floats: &[f32; 64] = unsafe { &*core::ptr::addr_of!(INPUT_F32) };
+        sink(floats[u(0) as usize]);
+    }
+    #[allow(clippy::empty_loop)]
+    loop {}
+}
