@@ -1,0 +1,58 @@
+# ri-wasm: wasm-bindgen bindings, the demo page (wasm/www/) and their tests.
+#
+#   make setup-wasm   tools: wasm32 target, wasm-bindgen CLI (= the locked crate),
+#                     Debian's chromium, playwright-core (npm ci; never a browser download)
+#   make wasm-build   both .wasm builds + wasm-bindgen packages under target/ri-wasm/
+#   make wasm-serve   build, then serve the page on http://127.0.0.1:8000/
+#   make test-wasm    build, node --test (golden vectors, errors, readers) and the
+#                     headless-Chromium page test (screenshot in target/ri-wasm/)
+
+WASM_BINDGEN_VERSION := 0.2.129
+WASM_CARGO_TARGET_DIR := $(or $(CARGO_TARGET_DIR),target)
+WASM_RELEASE_DIR := $(WASM_CARGO_TARGET_DIR)/$(WASM_TARGET)/release
+WASM_OUT := $(WASM_CARGO_TARGET_DIR)/ri-wasm
+WASM_PORT ?= 8000
+
+SETUP_TARGETS += setup-wasm
+TEST_TARGETS += test-wasm
+
+.PHONY: wasm-build wasm-serve
+
+setup-wasm:
+	@rustup target list --installed | grep -qx $(WASM_TARGET) || rustup target add $(WASM_TARGET)
+	@if [ "$$(wasm-bindgen --version 2>/dev/null)" != "wasm-bindgen $(WASM_BINDGEN_VERSION)" ]; then \
+	  echo "installing wasm-bindgen-cli $(WASM_BINDGEN_VERSION) (must equal the locked wasm-bindgen crate)"; \
+	  $(CARGO) install --locked wasm-bindgen-cli --version $(WASM_BINDGEN_VERSION); \
+	fi
+	@command -v chromium >/dev/null || { apt-get update && apt-get install -y chromium; }
+	@command -v node >/dev/null || { apt-get update && apt-get install -y nodejs npm; }
+	@cd wasm && if ! node -e 'process.exit(require("playwright-core/package.json").version === require("./package-lock.json").packages["node_modules/playwright-core"].version ? 0 : 1)' 2>/dev/null; then \
+	  npm ci --no-audit --no-fund; \
+	fi
+
+# Two builds of one crate: the library alone (what `npm`/JS users embed; its size is
+# the one to watch) and the page's, which adds ri-sim and ri-io (--features page).
+wasm-build:
+	$(CARGO) build -p ri-wasm --target $(WASM_TARGET) --release --locked
+	@rm -rf $(WASM_OUT)/node $(WASM_OUT)/web $(WASM_OUT)/node-page $(WASM_OUT)/www
+	wasm-bindgen --target nodejs --out-dir $(WASM_OUT)/node $(WASM_RELEASE_DIR)/ri_wasm.wasm
+	wasm-bindgen --target web --out-dir $(WASM_OUT)/web $(WASM_RELEASE_DIR)/ri_wasm.wasm
+	@lib=$$(stat -c %s $(WASM_OUT)/web/ri_wasm_bg.wasm); gz=$$(gzip -9c $(WASM_OUT)/web/ri_wasm_bg.wasm | wc -c); \
+	  echo "ri-wasm: library .wasm (release, after wasm-bindgen) = $$lib bytes, $$gz gzipped"
+	$(CARGO) build -p ri-wasm --target $(WASM_TARGET) --release --locked --features page
+	wasm-bindgen --target nodejs --out-dir $(WASM_OUT)/node-page $(WASM_RELEASE_DIR)/ri_wasm.wasm
+	@mkdir -p $(WASM_OUT)/www
+	@cp -r wasm/www/. $(WASM_OUT)/www/
+	wasm-bindgen --target web --out-dir $(WASM_OUT)/www/pkg $(WASM_RELEASE_DIR)/ri_wasm.wasm
+	@page=$$(stat -c %s $(WASM_OUT)/www/pkg/ri_wasm_bg.wasm); gz=$$(gzip -9c $(WASM_OUT)/www/pkg/ri_wasm_bg.wasm | wc -c); \
+	  echo "ri-wasm: page .wasm with ri-sim + ri-io (release, after wasm-bindgen) = $$page bytes, $$gz gzipped"
+
+wasm-serve: wasm-build
+	@echo "serving $(WASM_OUT)/www on http://127.0.0.1:$(WASM_PORT)/ (Ctrl-C stops)"
+	node wasm/tests/serve.mjs $(WASM_OUT)/www $(WASM_PORT)
+
+test-wasm: setup-wasm wasm-build
+	$(CARGO) clippy -p ri-wasm --all-targets --locked --features page -- -D warnings
+	$(CARGO) clippy -p ri-wasm --target $(WASM_TARGET) --locked --features page -- -D warnings
+	$(CARGO) test -p ri-wasm --locked
+	cd wasm && RI_WASM_OUT=$(abspath $(WASM_OUT)) node --test tests/

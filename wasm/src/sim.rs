@@ -1,0 +1,80 @@
+//! The simulated SR4000 of `ri-sim`, for the demo page (feature `sim`).
+
+use js_sys::{Float32Array, Object};
+use ri_sim::{CloudFilter, PointCloud, SimConfig, Sr4000Sim, TerrainKind};
+use wasm_bindgen::prelude::*;
+
+use crate::js::set;
+
+#[wasm_bindgen(typescript_custom_section)]
+const TS_SIM: &'static str = r#"
+/** One filtered frame of the simulated SR4000, from `SimDrive.nextCloud()`. */
+export interface SimCloud {
+  /** Camera-frame points (x left, y up, z along the optical axis), interleaved, m. */
+  xyz: Float32Array;
+  /** Vehicle → map when the frame was taken, row-major 4 × 4: pass to `setPoseMatrix`. */
+  pose: Float32Array;
+  /** Frame slot since the drive started. */
+  frameIndex: number;
+  /** Time since the drive started, s. */
+  timeS: number;
+}
+"#;
+
+/// A simulated MESA SwissRanger SR4000 on a vehicle driving along map +x over a
+/// procedural terrain, deterministic with its seed.
+#[wasm_bindgen]
+pub struct SimDrive {
+    sim: Sr4000Sim,
+    cloud: PointCloud,
+}
+
+#[wasm_bindgen]
+impl SimDrive {
+    /// The reference drive (1.5 m/s, 50 fps, camera 0.9 m up, 25° down) over
+    /// `terrain` (one of `SimDrive.terrains()`).
+    #[wasm_bindgen(constructor)]
+    pub fn new(terrain: &str, seed: u32) -> Result<SimDrive, JsError> {
+        let kind: TerrainKind = terrain.parse().map_err(|e| JsError::new(&format!("{e}")))?;
+        let sim = Sr4000Sim::new(SimConfig::new(kind, u64::from(seed)))
+            .map_err(|e| JsError::new(&format!("{e}")))?;
+        Ok(SimDrive {
+            sim,
+            cloud: PointCloud::default(),
+        })
+    }
+
+    /// The terrain names the constructor accepts.
+    pub fn terrains() -> Vec<String> {
+        TerrainKind::ALL.iter().map(|k| k.name().into()).collect()
+    }
+
+    /// Camera → vehicle, row-major 4 × 4: pass to `setExtrinsicsMatrix`.
+    #[wasm_bindgen(js_name = extrinsicsMatrix)]
+    pub fn extrinsics_matrix(&self) -> Vec<f32> {
+        self.sim.extrinsics_row_major().to_vec()
+    }
+
+    /// Acquires the next frame and returns its points after the C driver's default
+    /// filter (confidence ≥ 0x8000, 0.3–4.5 m).
+    #[wasm_bindgen(js_name = nextCloud, unchecked_return_type = "SimCloud")]
+    pub fn next_cloud(&mut self) -> Result<JsValue, JsError> {
+        self.sim
+            .next_cloud(&CloudFilter::DEFAULT, &mut self.cloud)
+            .map_err(|e| JsError::new(&format!("nextCloud: {e}")))?;
+        let o = Object::new();
+        set(
+            &o,
+            "xyz",
+            Float32Array::from(self.cloud.points_m.as_flattened()),
+        );
+        set(
+            &o,
+            "pose",
+            Float32Array::from(&self.cloud.pose.to_row_major()[..]),
+        );
+        set(&o, "frameIndex", self.cloud.frame_index as f64);
+        set(&o, "timeS", self.cloud.time_s);
+        Ok(o.into())
+    }
+}
