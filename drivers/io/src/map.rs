@@ -126,10 +126,70 @@ impl MapLayers {
         ]
     }
 
+    /// Reads a finished `ri_core` grid. `origin_m` is the world position of the grid's
+    /// map frame (the point cloud's f64 origin), added back here in f64.
+    pub fn from_grid<S: ri_core::CellStorage>(grid: &ri_core::Grid<S>, origin_m: [f64; 3]) -> Self {
+        use ri_core::{Accumulator, CellState};
+        let g = grid.geometry();
+        let corner = g.origin_m();
+        let mut map = MapLayers {
+            cols: g.cols(),
+            rows: g.rows(),
+            cell_size_m: f32_to_f64_shortest(g.cell_size_m()),
+            corner_m: [
+                origin_m[0] + f64::from(corner[0]),
+                origin_m[1] + f64::from(corner[1]),
+            ],
+            elevation_origin_m: origin_m[2],
+            clearance_m: f32_to_f64_shortest(grid.config().clearance_m),
+            min_points: grid.config().min_points,
+            cells: Vec::with_capacity(g.cell_count()),
+        };
+        for row in 0..g.rows() {
+            for col in 0..g.cols() {
+                let acc = grid.accumulator(col, row);
+                // Too-few cells still have a mean (and σ from two points on): worth
+                // showing in the CSV even though they get no RI.
+                let mean_m = acc.and_then(|a| a.mean_elevation_m()).unwrap_or(f32::NAN);
+                let std_m = acc.and_then(|a| a.roughness_std_m()).unwrap_or(f32::NAN);
+                let rec = match grid.cell(col, row) {
+                    Some(CellState::Valid {
+                        ri,
+                        n,
+                        mean_m,
+                        std_m,
+                    }) => CellRecord {
+                        count: n,
+                        mean_m,
+                        std_m,
+                        ri,
+                        kind: CellKind::Valid,
+                    },
+                    Some(CellState::TooFew { n }) => CellRecord {
+                        count: n,
+                        mean_m,
+                        std_m,
+                        ri: f32::NAN,
+                        kind: CellKind::TooFew,
+                    },
+                    _ => CellRecord::default(),
+                };
+                map.cells.push(rec);
+            }
+        }
+        map
+    }
+
     /// Counts and RI statistics over the valid cells.
     pub fn stats(&self) -> RiStats {
         RiStats::of(self)
     }
+}
+
+/// The f64 a person meant when they typed the f32 (0.09, not 0.0900000035…): the
+/// shortest decimal that round-trips the f32, read back as f64.
+fn f32_to_f64_shortest(v: f32) -> f64 {
+    v.to_string().parse().unwrap_or(f64::from(v))
 }
 
 /// Summary numbers of a map.

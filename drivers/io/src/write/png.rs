@@ -23,7 +23,7 @@ pub enum WriteError {
 #[derive(Debug, Clone, PartialEq)]
 pub struct PngOptions {
     /// Top of the colour scale; larger RI saturate. `None` picks 1.0 or, when rougher
-    /// cells exist, the 98th percentile rounded up to a half.
+    /// cells exist, the 98th percentile rounded up to a colour-bar tick.
     pub ri_max: Option<f32>,
     /// Longest side of each map tile, in pixels.
     pub tile_px: u32,
@@ -216,7 +216,9 @@ fn auto_ri_max(maps: &[(&MapLayers, &str)]) -> f32 {
     ri.sort_by(f64::total_cmp);
     let p98 = percentile_sorted(&ri, 0.98);
     if p98.is_finite() && p98 > 1.0 {
-        ((p98 * 2.0).ceil() / 2.0) as f32
+        // Round up to a whole colour-bar tick so the top tick is the scale's top.
+        let step = nice_floor(p98 / 4.0);
+        ((p98 / step).ceil() * step) as f32
     } else {
         // RI ≈ 1 is the paper's "rough", so 0–1 is the natural scale.
         1.0
@@ -245,7 +247,25 @@ pub fn render_panel(
         .filter(|v| v.is_finite() && *v > 0.0)
         .unwrap_or_else(|| auto_ri_max(maps));
     let per_row = options.columns.unwrap_or(maps.len()).clamp(1, maps.len());
-    let sizes: Vec<(u32, u32)> = maps.iter().map(|(m, _)| tile_size(m, tile_px)).collect();
+    let sizes: Vec<(u32, u32)> = if maps.len() == 1 {
+        maps.iter().map(|(m, _)| tile_size(m, tile_px)).collect()
+    } else {
+        // Side by side, the maps share one metric scale (cell sizes may differ).
+        let longest_m = maps
+            .iter()
+            .map(|(m, _)| m.extent_m()[0].max(m.extent_m()[1]))
+            .fold(0.0f64, f64::max);
+        let px_per_m = f64::from(tile_px) / longest_m.max(f64::MIN_POSITIVE);
+        maps.iter()
+            .map(|(m, _)| {
+                let [w, h] = m.extent_m();
+                (
+                    ((w * px_per_m).round() as u32).clamp(1, 8192),
+                    ((h * px_per_m).round() as u32).clamp(1, 8192),
+                )
+            })
+            .collect()
+    };
     let label_h = TEXT_H + 8;
     let scale_h = TEXT_H + 18;
     let col_w = sizes
