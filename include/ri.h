@@ -448,7 +448,8 @@ ri_status ri_grid_set_pose_matrix(struct ri_grid *grid, const float *m);
  * * PCL `pcl::PointXYZ` (16 bytes, padded): `&pts[0].x, &pts[0].y, &pts[0].z`,
  *   stride 16 (`sizeof(pcl::PointXYZ)`).
  *
- * The floats need no particular alignment. Each point goes through
+ * The floats are read byte-wise, so any stride ≥ 4 works (packed records too).
+ * Each point goes through
  * pose ∘ extrinsics; NaN/inf points and points outside the grid are counted in
  * `*out_stats` and skipped (a valid call, not an error).
  *

@@ -81,8 +81,8 @@ pub unsafe extern "C" fn ri_grid_free(grid: *mut ri_grid) {
         // SAFETY: as above. Clearing the marker makes a use-after-free of a reused
         // block more likely to be caught as RI_STATUS_INVALID_GRID.
         unsafe { ptr::addr_of_mut!((*grid).magic).write(0) };
-        let layout = Layout::from_size_align(heap_size, RI_GRID_ALIGN)
-            .map_err(|_| ri_status::Dimensions)?;
+        let layout =
+            Layout::from_size_align(heap_size, RI_GRID_ALIGN).map_err(|_| ri_status::Dimensions)?;
         // SAFETY: allocated by `ri_grid_new` with exactly this layout.
         unsafe { alloc::dealloc(grid.cast(), layout) };
         Ok(())

@@ -228,6 +228,7 @@ pub struct ri_grid {
     /// [`GRID_MAGIC`] while the grid is live: catches uninitialised or freed handles.
     magic: u64,
     /// Bytes to give back to the allocator (`ri_grid_new`); 0 for caller memory.
+    #[cfg_attr(not(feature = "std"), allow(dead_code))]
     heap_size: usize,
     grid: Grid<CallerCells>,
 }
@@ -785,7 +786,8 @@ fn strided_len(n: usize, stride_bytes: usize) -> Result<usize, ri_status> {
 /// * PCL `pcl::PointXYZ` (16 bytes, padded): `&pts[0].x, &pts[0].y, &pts[0].z`,
 ///   stride 16 (`sizeof(pcl::PointXYZ)`).
 ///
-/// The floats need no particular alignment. Each point goes through
+/// The floats are read byte-wise, so any stride ≥ 4 works (packed records too).
+/// Each point goes through
 /// pose ∘ extrinsics; NaN/inf points and points outside the grid are counted in
 /// `*out_stats` and skipped (a valid call, not an error).
 ///

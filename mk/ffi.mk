@@ -1,0 +1,46 @@
+# ri-ffi: the C ABI (ffi/), include/ri.h + include/ri.hpp, and their C/C++ tests.
+#
+#   make ffi-lib        build target/release/libri.a and libri.so (hosted)
+#   make ffi-header     regenerate include/ri.h with the pinned cbindgen
+#   make install-ffi PREFIX=/usr/local
+#                       install lib, headers, lib/cmake/ri/riConfig.cmake, lib/pkgconfig/ri.pc
+#   make test-ffi       header drift, Rust unit tests, C99 + C++17 under ASan/UBSan,
+#                       valgrind, CMake + pkg-config consumers, bare-metal no_std build
+
+CBINDGEN_VERSION := 0.29.4
+FFI_CARGO_TARGET_DIR ?= $(or $(CARGO_TARGET_DIR),target)
+PREFIX ?= /usr/local
+
+SETUP_TARGETS += setup-ffi
+TEST_TARGETS += test-ffi
+
+.PHONY: setup-ffi ffi-lib ffi-header install-ffi test-ffi
+
+# Idempotent: installs only what is missing (or a cbindgen of another version).
+setup-ffi:
+	@if [ "$$(cbindgen --version 2>/dev/null)" != "cbindgen $(CBINDGEN_VERSION)" ]; then \
+	  $(CARGO) install --locked cbindgen --version $(CBINDGEN_VERSION); \
+	fi
+	@missing=""; \
+	command -v cmake >/dev/null || missing="$$missing cmake"; \
+	command -v pkg-config >/dev/null || missing="$$missing pkg-config"; \
+	command -v valgrind >/dev/null || missing="$$missing valgrind"; \
+	command -v gcc >/dev/null || missing="$$missing gcc"; \
+	command -v g++ >/dev/null || missing="$$missing g++"; \
+	command -v python3 >/dev/null || missing="$$missing python3"; \
+	if [ -n "$$missing" ]; then \
+	  apt-get update && DEBIAN_FRONTEND=noninteractive apt-get install -y $$missing; \
+	fi
+	@rustup target list --installed | grep -qx $(BAREMETAL_TARGET) || rustup target add $(BAREMETAL_TARGET)
+
+ffi-lib:
+	$(CARGO) build -p ri-ffi --release --locked
+
+ffi-header:
+	cbindgen --quiet --config ffi/cbindgen.toml --crate ri-ffi --output include/ri.h ffi
+
+install-ffi: ffi-lib
+	bash ffi/install.sh "$(PREFIX)" "$(FFI_CARGO_TARGET_DIR)/release"
+
+test-ffi: setup-ffi
+	bash tests/c/run.sh

@@ -1,0 +1,874 @@
+/*
+ * C99 test of the ri C API (include/ri.h against libri.a). Built by tests/c/run.sh
+ * with -std=c99 -Wall -Wextra -Werror -pedantic and ASan/UBSan, and once more without
+ * sanitizers for valgrind. Every exported function is called, including with NULL
+ * arguments, too-small buffers, invalid configs and misaligned storage, and the
+ * golden vectors (tests/golden/vectors.json, via the generated ri_golden.h) are
+ * checked through all three point layouts: planar (stride 4), interleaved xyz
+ * (stride 12) and PCL PointXYZ (stride 16).
+ *
+ * Prints "c-api: N passed, M failed" and exits non-zero on any failure.
+ */
+#define _POSIX_C_SOURCE 200112L
+#include "ri.h"
+#include "ri_golden.h"
+
+#include <math.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#ifndef RI_EXPECTED_VERSION
+#error "build with -DRI_EXPECTED_VERSION=\"x.y.z\" (the crate version)"
+#endif
+
+static unsigned passed;
+static unsigned failed;
+
+#define CHECK(cond) check((cond) != 0, #cond, __FILE__, __LINE__)
+#define CHECK_STATUS(call, want) check_status((call), (want), #call, __LINE__)
+
+static void check(int ok, const char *what, const char *file, int line)
+{
+    if (ok) {
+        passed++;
+    } else {
+        failed++;
+        fprintf(stderr, "FAIL %s:%d: %s\n", file, line, what);
+    }
+}
+
+static void check_status(ri_status got, ri_status want, const char *what, int line)
+{
+    if (got == want) {
+        passed++;
+    } else {
+        failed++;
+        fprintf(stderr, "FAIL %s:%d: %s returned %u (%s), want %u (%s)\n", __FILE__, line,
+                what, (unsigned)got, ri_status_str(got), (unsigned)want, ri_status_str(want));
+    }
+}
+
+static int close_rel(double got, double want, double rel)
+{
+    return fabs(got - want) <= rel * fabs(want);
+}
+
+/* Aligned storage for one grid (posix_memalign: C99 has no aligned_alloc). */
+static void *aligned_storage(size_t size)
+{
+    void *p = NULL;
+    if (posix_memalign(&p, RI_GRID_ALIGN, size) != 0) {
+        return NULL;
+    }
+    return p;
+}
+
+/* A PCL pcl::PointXYZ: x, y, z and one float of padding (16 bytes). */
+typedef struct pcl_point_xyz {
+    float x, y, z, pad;
+} pcl_point_xyz;
+
+enum layout { PLANAR, INTERLEAVED, PCL, LAYOUTS };
+static const char *const layout_names[LAYOUTS] = {"planar", "interleaved", "pcl"};
+
+/* Row-major 4x4 from translation + R = Rz(yaw) Ry(pitch) Rx(roll): the test's own
+ * rotation code, to check the matrix form against the rpy form. */
+static void matrix_from_rpy(const double t[6], float m[16])
+{
+    double cr = cos(t[3]), sr = sin(t[3]), cp = cos(t[4]), sp = sin(t[4]);
+    double cy = cos(t[5]), sy = sin(t[5]);
+    double r[3][3];
+    int i, j;
+    r[0][0] = cy * cp;
+    r[0][1] = cy * sp * sr - sy * cr;
+    r[0][2] = cy * sp * cr + sy * sr;
+    r[1][0] = sy * cp;
+    r[1][1] = sy * sp * sr + cy * cr;
+    r[1][2] = sy * sp * cr - cy * sr;
+    r[2][0] = -sp;
+    r[2][1] = cp * sr;
+    r[2][2] = cp * cr;
+    for (i = 0; i < 3; i++) {
+        for (j = 0; j < 3; j++) {
+            m[4 * i + j] = (float)r[i][j];
+        }
+        m[4 * i + 3] = (float)t[i];
+    }
+    m[12] = 0.0f;
+    m[13] = 0.0f;
+    m[14] = 0.0f;
+    m[15] = 1.0f;
+}
+
+static ri_config case_config(const golden_case *gc)
+{
+    ri_config c;
+    c.cell_size_m = gc->cell_size_m;
+    c.clearance_m = gc->clearance_m;
+    c.min_points = gc->min_points;
+    return c;
+}
+
+/* Ingests a golden case's points in the given layout; returns the status. */
+static ri_status ingest_layout(ri_grid *g, const golden_case *gc, enum layout lay,
+                               ri_ingest_stats *stats)
+{
+    size_t n = gc->n_points, i;
+    ri_status s = RI_STATUS_PANIC;
+    if (lay == INTERLEAVED) {
+        /* Straight from the golden array: x = xyz, y = xyz + 1, z = xyz + 2. */
+        return ri_grid_ingest(g, gc->xyz, gc->xyz + 1, gc->xyz + 2, n, 12, stats);
+    }
+    if (lay == PLANAR) {
+        float *x = malloc(n * sizeof *x), *y = malloc(n * sizeof *y), *z = malloc(n * sizeof *z);
+        if (x && y && z) {
+            for (i = 0; i < n; i++) {
+                x[i] = gc->xyz[3 * i];
+                y[i] = gc->xyz[3 * i + 1];
+                z[i] = gc->xyz[3 * i + 2];
+            }
+            s = ri_grid_ingest(g, x, y, z, n, sizeof(float), stats);
+        }
+        free(x);
+        free(y);
+        free(z);
+        return s;
+    }
+    {
+        pcl_point_xyz *p = malloc(n * sizeof *p);
+        if (p) {
+            for (i = 0; i < n; i++) {
+                p[i].x = gc->xyz[3 * i];
+                p[i].y = gc->xyz[3 * i + 1];
+                p[i].z = gc->xyz[3 * i + 2];
+                p[i].pad = 1.0f; /* must be ignored */
+            }
+            s = ri_grid_ingest(g, &p[0].x, &p[0].y, &p[0].z, n, sizeof *p, stats);
+        }
+        free(p);
+        return s;
+    }
+}
+
+/* Checks every cell of a grid against a golden case, through ri_grid_cell and every
+ * ri_grid_copy_* buffer. */
+static void check_cells(const ri_grid *g, const golden_case *gc, const char *label)
+{
+    size_t n_cells = gc->n_cells, i, needed = 0;
+    float *ri_buf = malloc(n_cells * sizeof(float));
+    float *mean_buf = malloc(n_cells * sizeof(float));
+    float *std_buf = malloc(n_cells * sizeof(float));
+    uint32_t *count_buf = malloc(n_cells * sizeof(uint32_t));
+    uint8_t *state_buf = malloc(n_cells);
+    unsigned bad = 0;
+    if (!ri_buf || !mean_buf || !std_buf || !count_buf || !state_buf) {
+        CHECK(!"out of memory");
+        goto done;
+    }
+    CHECK_STATUS(ri_grid_copy_ri(g, ri_buf, n_cells, &needed), RI_STATUS_OK);
+    CHECK(needed == n_cells);
+    CHECK_STATUS(ri_grid_copy_mean_m(g, mean_buf, n_cells, &needed), RI_STATUS_OK);
+    CHECK_STATUS(ri_grid_copy_std_m(g, std_buf, n_cells, &needed), RI_STATUS_OK);
+    CHECK_STATUS(ri_grid_copy_counts(g, count_buf, n_cells, &needed), RI_STATUS_OK);
+    CHECK_STATUS(ri_grid_copy_states(g, state_buf, n_cells, &needed), RI_STATUS_OK);
+    for (i = 0; i < n_cells; i++) {
+        const golden_cell *e = &gc->cells[i];
+        ri_cell c;
+        int ok;
+        if (ri_grid_cell(g, e->col, e->row, &c) != RI_STATUS_OK) {
+            bad++;
+            continue;
+        }
+        ok = (unsigned)c.state == (unsigned)e->state && c.count == e->count &&
+             count_buf[i] == e->count && state_buf[i] == (uint8_t)e->state &&
+             e->row * gc->cols + e->col == i;
+        if (e->state == RI_CELL_STATE_VALID) {
+            ok = ok && close_rel(c.ri, e->ri, GOLDEN_RI_REL) &&
+                 close_rel(c.std_m, e->std_m, GOLDEN_STD_REL) &&
+                 fabs(c.mean_m - e->mean_m) <= GOLDEN_MEAN_ABS_M &&
+                 close_rel(ri_buf[i], e->ri, GOLDEN_RI_REL) &&
+                 close_rel(std_buf[i], e->std_m, GOLDEN_STD_REL) &&
+                 fabs(mean_buf[i] - e->mean_m) <= GOLDEN_MEAN_ABS_M;
+        } else {
+            ok = ok && isnan(c.ri) && isnan(c.mean_m) && isnan(c.std_m) && isnan(ri_buf[i]) &&
+                 isnan(mean_buf[i]) && isnan(std_buf[i]);
+        }
+        if (!ok) {
+            bad++;
+            fprintf(stderr, "  %s: cell (%u, %u): state %u n %u ri %.7g mean %.7g std %.7g; "
+                            "want state %d n %u ri %.7g mean %.7g std %.7g\n",
+                    label, e->col, e->row, (unsigned)c.state, c.count, c.ri, c.mean_m, c.std_m,
+                    e->state, e->count, e->ri, e->mean_m, e->std_m);
+        }
+    }
+    check(bad == 0, label, __FILE__, __LINE__);
+done:
+    free(ri_buf);
+    free(mean_buf);
+    free(std_buf);
+    free(count_buf);
+    free(state_buf);
+}
+
+static void test_golden(void)
+{
+    size_t k;
+    int lay, use_matrix;
+    for (k = 0; k < golden_case_count; k++) {
+        const golden_case *gc = &golden_cases[k];
+        ri_config cfg = case_config(gc);
+        size_t size = ri_grid_storage_size(gc->cols, gc->rows);
+        void *mem = aligned_storage(size);
+        CHECK(mem != NULL);
+        if (!mem) {
+            continue;
+        }
+        for (use_matrix = 0; use_matrix < 2; use_matrix++) {
+            for (lay = 0; lay < LAYOUTS; lay++) {
+                ri_grid *g = NULL;
+                ri_ingest_stats st;
+                ri_summary sum;
+                char label[128];
+                const double *e = gc->extrinsics.t, *p = gc->pose.t;
+                unsigned want_empty = 0, want_few = 0, want_valid = 0;
+                double want_max = 0.0;
+                size_t i;
+                sprintf(label, "golden %s, %s, %s", gc->name, layout_names[lay],
+                        use_matrix ? "matrix" : "rpy");
+                CHECK_STATUS(ri_grid_init(mem, size, gc->cols, gc->rows, &cfg, gc->origin_m[0],
+                                          gc->origin_m[1], &g),
+                             RI_STATUS_OK);
+                CHECK(g == (ri_grid *)mem);
+                if (use_matrix) {
+                    float me[16], mp[16];
+                    matrix_from_rpy(e, me);
+                    matrix_from_rpy(p, mp);
+                    CHECK_STATUS(ri_grid_set_extrinsics_matrix(g, me), RI_STATUS_OK);
+                    CHECK_STATUS(ri_grid_set_pose_matrix(g, mp), RI_STATUS_OK);
+                } else {
+                    CHECK_STATUS(ri_grid_set_extrinsics_rpy(g, (float)e[0], (float)e[1],
+                                                            (float)e[2], (float)e[3],
+                                                            (float)e[4], (float)e[5]),
+                                 RI_STATUS_OK);
+                    CHECK_STATUS(ri_grid_set_pose_rpy(g, (float)p[0], (float)p[1], (float)p[2],
+                                                      (float)p[3], (float)p[4], (float)p[5]),
+                                 RI_STATUS_OK);
+                }
+                CHECK_STATUS(ingest_layout(g, gc, (enum layout)lay, &st), RI_STATUS_OK);
+                CHECK(st.points_in == gc->points_in);
+                CHECK(st.non_finite == gc->non_finite);
+                CHECK(st.out_of_grid == gc->out_of_grid);
+                CHECK(st.accepted == gc->accepted);
+                CHECK(st.cell_full == 0);
+                check_cells(g, gc, label);
+
+                for (i = 0; i < gc->n_cells; i++) {
+                    const golden_cell *c = &gc->cells[i];
+                    if (c->state == RI_CELL_STATE_EMPTY) {
+                        want_empty++;
+                    } else if (c->state == RI_CELL_STATE_TOO_FEW) {
+                        want_few++;
+                    } else {
+                        want_valid++;
+                        if (c->ri > want_max) {
+                            want_max = c->ri;
+                        }
+                    }
+                }
+                CHECK_STATUS(ri_grid_summary(g, &sum), RI_STATUS_OK);
+                CHECK(sum.empty == want_empty && sum.too_few == want_few &&
+                      sum.valid == want_valid);
+                CHECK(want_valid == 0 ? isnan(sum.max_ri) : close_rel(sum.max_ri, want_max, GOLDEN_RI_REL));
+                CHECK(want_valid == 0 ? isnan(sum.mean_ri) : sum.mean_ri <= sum.max_ri);
+
+                /* Step height = 2 z(0.975) sigma = 3.919928 sigma for every valid cell;
+                 * the upper bound on RI is above RI and grows with confidence. */
+                for (i = 0; i < gc->n_cells; i++) {
+                    const golden_cell *c = &gc->cells[i];
+                    float h = -1.0f, b95 = -1.0f, b99 = -1.0f;
+                    if (c->state != RI_CELL_STATE_VALID) {
+                        continue;
+                    }
+                    CHECK_STATUS(ri_grid_step_height_m(g, c->col, c->row, 0.95f, &h),
+                                 RI_STATUS_OK);
+                    CHECK(close_rel(h, 3.919927969080108 * c->std_m, 2 * GOLDEN_STD_REL));
+                    CHECK_STATUS(ri_grid_ri_upper_bound(g, c->col, c->row, 0.95f, &b95),
+                                 RI_STATUS_OK);
+                    CHECK_STATUS(ri_grid_ri_upper_bound(g, c->col, c->row, 0.99f, &b99),
+                                 RI_STATUS_OK);
+                    CHECK(b95 > c->ri && b99 > b95);
+                    break;
+                }
+            }
+        }
+        free(mem);
+    }
+}
+
+/* A 4 x 3 grid of 0.2 m at origin (0, -0.3) with 40 points in cell (1, 1) and 3 in
+ * cell (2, 0); the default config. */
+static void fill_small(ri_grid *g)
+{
+    float xyz[3 * 43];
+    ri_ingest_stats st;
+    int i;
+    for (i = 0; i < 40; i++) {
+        xyz[3 * i] = 0.25f + 0.001f * (float)i;
+        xyz[3 * i + 1] = 0.0f;
+        xyz[3 * i + 2] = (i % 2) ? 0.01f : -0.01f;
+    }
+    for (i = 40; i < 43; i++) {
+        xyz[3 * i] = 0.45f;
+        xyz[3 * i + 1] = -0.25f;
+        xyz[3 * i + 2] = 0.0f;
+    }
+    CHECK_STATUS(ri_grid_ingest(g, xyz, xyz + 1, xyz + 2, 43, 12, &st), RI_STATUS_OK);
+    CHECK(st.accepted == 43);
+}
+
+static void test_status_and_version(void)
+{
+    unsigned s;
+    const char *unknown = ri_status_str(9999u);
+    CHECK(strcmp(ri_version(), RI_EXPECTED_VERSION) == 0);
+    CHECK(strcmp(ri_status_str(RI_STATUS_OK), "ok") == 0);
+    CHECK(RI_STATUS_OK == 0);
+    CHECK(unknown != NULL && strcmp(unknown, "unknown ri_status") == 0);
+    for (s = RI_STATUS_OK; s <= RI_STATUS_PANIC; s++) {
+        const char *msg = ri_status_str(s);
+        CHECK(msg != NULL && msg[0] != '\0' && strcmp(msg, unknown) != 0);
+        if (s > 0) {
+            CHECK(strcmp(msg, ri_status_str(s - 1)) != 0);
+        }
+    }
+    CHECK(strcmp(ri_status_str(RI_STATUS_PANIC + 1), unknown) == 0);
+}
+
+static void test_config(void)
+{
+    ri_config c = ri_config_default(), bad;
+    CHECK(c.cell_size_m == 0.2f && c.clearance_m == 0.09f && c.min_points == 30);
+    CHECK_STATUS(ri_config_validate(&c), RI_STATUS_OK);
+    CHECK_STATUS(ri_config_validate(NULL), RI_STATUS_NULL_ARGUMENT);
+    bad = c;
+    bad.cell_size_m = 0.0f;
+    CHECK_STATUS(ri_config_validate(&bad), RI_STATUS_CELL_SIZE);
+    bad.cell_size_m = -0.2f;
+    CHECK_STATUS(ri_config_validate(&bad), RI_STATUS_CELL_SIZE);
+    bad.cell_size_m = NAN;
+    CHECK_STATUS(ri_config_validate(&bad), RI_STATUS_CELL_SIZE);
+    bad.cell_size_m = INFINITY;
+    CHECK_STATUS(ri_config_validate(&bad), RI_STATUS_CELL_SIZE);
+    bad = c;
+    bad.clearance_m = 0.0f;
+    CHECK_STATUS(ri_config_validate(&bad), RI_STATUS_CLEARANCE);
+    bad.clearance_m = NAN;
+    CHECK_STATUS(ri_config_validate(&bad), RI_STATUS_CLEARANCE);
+    bad = c;
+    bad.min_points = 1;
+    CHECK_STATUS(ri_config_validate(&bad), RI_STATUS_MIN_POINTS);
+    bad.min_points = 2;
+    CHECK_STATUS(ri_config_validate(&bad), RI_STATUS_OK);
+}
+
+static void test_init(void)
+{
+    ri_config c = ri_config_default(), bad = c;
+    size_t size = ri_grid_storage_size(4, 3);
+    unsigned char *mem;
+    ri_grid *g = NULL, *sentinel = (ri_grid *)&size;
+
+    CHECK(RI_GRID_ALIGN == 16);
+    CHECK(size >= 12 * 16);
+    CHECK(ri_grid_storage_size(8, 3) > size);
+    CHECK(ri_grid_storage_size(0, 3) == 0);
+    CHECK(ri_grid_storage_size(3, 0) == 0);
+    CHECK(ri_grid_storage_size(65536, 65536) == 0); /* cols * rows overflows uint32_t */
+
+    /* One spare alignment unit so that misaligned starts still have `size` bytes. */
+    mem = aligned_storage(size + RI_GRID_ALIGN);
+    CHECK(mem != NULL);
+    if (!mem) {
+        return;
+    }
+    g = sentinel;
+    CHECK_STATUS(ri_grid_init(NULL, size, 4, 3, &c, 0.0f, -0.3f, &g), RI_STATUS_NULL_ARGUMENT);
+    CHECK_STATUS(ri_grid_init(mem, size, 4, 3, NULL, 0.0f, -0.3f, &g), RI_STATUS_NULL_ARGUMENT);
+    CHECK_STATUS(ri_grid_init(mem, size, 4, 3, &c, 0.0f, -0.3f, NULL), RI_STATUS_NULL_ARGUMENT);
+    CHECK_STATUS(ri_grid_init(mem, size - 1, 4, 3, &c, 0.0f, -0.3f, &g),
+                 RI_STATUS_STORAGE_TOO_SMALL);
+    CHECK_STATUS(ri_grid_init(mem, 0, 4, 3, &c, 0.0f, -0.3f, &g), RI_STATUS_STORAGE_TOO_SMALL);
+    CHECK_STATUS(ri_grid_init(mem + 1, size, 4, 3, &c, 0.0f, -0.3f, &g),
+                 RI_STATUS_STORAGE_MISALIGNED);
+    CHECK_STATUS(ri_grid_init(mem + 4, size, 4, 3, &c, 0.0f, -0.3f, &g),
+                 RI_STATUS_STORAGE_MISALIGNED);
+    CHECK_STATUS(ri_grid_init(mem + 8, size, 4, 3, &c, 0.0f, -0.3f, &g),
+                 RI_STATUS_STORAGE_MISALIGNED);
+    CHECK_STATUS(ri_grid_init(mem, size, 0, 3, &c, 0.0f, -0.3f, &g), RI_STATUS_DIMENSIONS);
+    CHECK_STATUS(ri_grid_init(mem, size, 65536, 65536, &c, 0.0f, 0.0f, &g), RI_STATUS_DIMENSIONS);
+    CHECK_STATUS(ri_grid_init(mem, size, 4, 3, &c, NAN, -0.3f, &g), RI_STATUS_ORIGIN);
+    CHECK_STATUS(ri_grid_init(mem, size, 4, 3, &c, 0.0f, INFINITY, &g), RI_STATUS_ORIGIN);
+    bad.clearance_m = -1.0f;
+    CHECK_STATUS(ri_grid_init(mem, size, 4, 3, &bad, 0.0f, -0.3f, &g), RI_STATUS_CLEARANCE);
+    bad = c;
+    bad.min_points = 0;
+    CHECK_STATUS(ri_grid_init(mem, size, 4, 3, &bad, 0.0f, -0.3f, &g), RI_STATUS_MIN_POINTS);
+    bad = c;
+    bad.cell_size_m = NAN;
+    CHECK_STATUS(ri_grid_init(mem, size, 4, 3, &bad, 0.0f, -0.3f, &g), RI_STATUS_CELL_SIZE);
+    CHECK(g == sentinel); /* out-parameter untouched on every failure */
+
+    /* Uninitialised (here: garbage) memory is fine for init. */
+    memset(mem, 0xA5, size);
+    CHECK_STATUS(ri_grid_init(mem, size, 4, 3, &c, 0.0f, -0.3f, &g), RI_STATUS_OK);
+    CHECK(g == (ri_grid *)mem);
+    {
+        ri_summary s;
+        ri_geometry geo;
+        ri_config got;
+        CHECK_STATUS(ri_grid_summary(g, &s), RI_STATUS_OK);
+        CHECK(s.empty == 12 && s.too_few == 0 && s.valid == 0 && isnan(s.max_ri));
+        CHECK_STATUS(ri_grid_geometry(g, &geo), RI_STATUS_OK);
+        CHECK(geo.cols == 4 && geo.rows == 3 && geo.cell_size_m == 0.2f &&
+              geo.origin_m[0] == 0.0f && geo.origin_m[1] == -0.3f);
+        CHECK_STATUS(ri_grid_get_config(g, &got), RI_STATUS_OK);
+        CHECK(memcmp(&got, &c, sizeof c) == 0);
+    }
+    /* ri_grid_free on a grid in caller memory does nothing: the grid still works. */
+    ri_grid_free(g);
+    fill_small(g);
+    {
+        ri_cell cell;
+        CHECK_STATUS(ri_grid_cell(g, 1, 1, &cell), RI_STATUS_OK);
+        CHECK(cell.state == RI_CELL_STATE_VALID && cell.count == 40);
+    }
+    /* A handle that is not a grid: zeroed aligned memory, and a misaligned pointer. */
+    {
+        ri_summary s;
+        unsigned char *zero = aligned_storage(size);
+        CHECK(zero != NULL);
+        if (zero) {
+            memset(zero, 0, size);
+            CHECK_STATUS(ri_grid_summary((const ri_grid *)zero, &s), RI_STATUS_INVALID_GRID);
+            CHECK_STATUS(ri_grid_clear((ri_grid *)zero), RI_STATUS_INVALID_GRID);
+            CHECK_STATUS(ri_grid_summary((const ri_grid *)(zero + 4), &s),
+                         RI_STATUS_INVALID_GRID);
+            free(zero);
+        }
+    }
+    free(mem);
+}
+
+static void test_heap(void)
+{
+    ri_config c = ri_config_default(), bad = c;
+    ri_grid *g = NULL, *sentinel = (ri_grid *)&c;
+    CHECK_STATUS(ri_grid_new(4, 3, NULL, 0.0f, 0.0f, &g), RI_STATUS_NULL_ARGUMENT);
+    CHECK_STATUS(ri_grid_new(4, 3, &c, 0.0f, 0.0f, NULL), RI_STATUS_NULL_ARGUMENT);
+    g = sentinel;
+    CHECK_STATUS(ri_grid_new(0, 3, &c, 0.0f, 0.0f, &g), RI_STATUS_DIMENSIONS);
+    CHECK_STATUS(ri_grid_new(4, 3, &c, NAN, 0.0f, &g), RI_STATUS_ORIGIN);
+    bad.min_points = 1;
+    CHECK_STATUS(ri_grid_new(4, 3, &bad, 0.0f, 0.0f, &g), RI_STATUS_MIN_POINTS);
+    CHECK(g == sentinel);
+    CHECK_STATUS(ri_grid_new(4, 3, &c, 0.0f, -0.3f, &g), RI_STATUS_OK);
+    CHECK(g != NULL && g != sentinel && ((uintptr_t)g % RI_GRID_ALIGN) == 0);
+    fill_small(g);
+    ri_grid_free(g);
+    ri_grid_free(NULL); /* no-op */
+}
+
+static void test_transforms(void)
+{
+    ri_config c = ri_config_default();
+    ri_grid *g = NULL;
+    float m[16] = {1, 0, 0, 0.5f, 0, 1, 0, 0, 0, 0, 1, 0.6f, 0, 0, 0, 1};
+    float bad[16];
+    ri_cell cell;
+    float xyz[3 * 40];
+    ri_ingest_stats st;
+    int i;
+    CHECK_STATUS(ri_grid_new(4, 3, &c, 0.0f, -0.3f, &g), RI_STATUS_OK);
+    if (!g) {
+        return;
+    }
+    CHECK_STATUS(ri_grid_set_extrinsics_rpy(NULL, 0, 0, 0, 0, 0, 0), RI_STATUS_NULL_ARGUMENT);
+    CHECK_STATUS(ri_grid_set_pose_rpy(NULL, 0, 0, 0, 0, 0, 0), RI_STATUS_NULL_ARGUMENT);
+    CHECK_STATUS(ri_grid_set_extrinsics_matrix(NULL, m), RI_STATUS_NULL_ARGUMENT);
+    CHECK_STATUS(ri_grid_set_pose_matrix(NULL, m), RI_STATUS_NULL_ARGUMENT);
+    CHECK_STATUS(ri_grid_set_extrinsics_matrix(g, NULL), RI_STATUS_NULL_ARGUMENT);
+    CHECK_STATUS(ri_grid_set_pose_matrix(g, NULL), RI_STATUS_NULL_ARGUMENT);
+    CHECK_STATUS(ri_grid_set_extrinsics_rpy(g, NAN, 0, 0, 0, 0, 0),
+                 RI_STATUS_TRANSFORM_NON_FINITE);
+    CHECK_STATUS(ri_grid_set_pose_rpy(g, 0, 0, 0, 0, INFINITY, 0),
+                 RI_STATUS_TRANSFORM_NON_FINITE);
+    memcpy(bad, m, sizeof bad);
+    bad[14] = 0.5f;
+    CHECK_STATUS(ri_grid_set_extrinsics_matrix(g, bad), RI_STATUS_TRANSFORM_NOT_AFFINE);
+    CHECK_STATUS(ri_grid_set_pose_matrix(g, bad), RI_STATUS_TRANSFORM_NOT_AFFINE);
+    memcpy(bad, m, sizeof bad);
+    bad[10] = 2.0f; /* scale */
+    CHECK_STATUS(ri_grid_set_extrinsics_matrix(g, bad), RI_STATUS_TRANSFORM_NOT_RIGID);
+    bad[10] = -1.0f; /* mirror */
+    CHECK_STATUS(ri_grid_set_pose_matrix(g, bad), RI_STATUS_TRANSFORM_NOT_RIGID);
+    bad[10] = NAN;
+    CHECK_STATUS(ri_grid_set_pose_matrix(g, bad), RI_STATUS_TRANSFORM_NON_FINITE);
+
+    /* Extrinsics x = 0.5 m forward, z = 0.6 m up: sensor point (-0.25, 0, -0.6) lands in
+     * map (0.25, 0, 0), cell (1, 1). A refused transform left the old one in place. */
+    CHECK_STATUS(ri_grid_set_extrinsics_matrix(g, m), RI_STATUS_OK);
+    CHECK_STATUS(ri_grid_set_extrinsics_rpy(g, NAN, 0, 0, 0, 0, 0),
+                 RI_STATUS_TRANSFORM_NON_FINITE);
+    for (i = 0; i < 40; i++) {
+        xyz[3 * i] = -0.25f;
+        xyz[3 * i + 1] = 0.0f;
+        xyz[3 * i + 2] = -0.6f + ((i % 2) ? 0.01f : -0.01f);
+    }
+    CHECK_STATUS(ri_grid_ingest(g, xyz, xyz + 1, xyz + 2, 40, 12, &st), RI_STATUS_OK);
+    CHECK_STATUS(ri_grid_cell(g, 1, 1, &cell), RI_STATUS_OK);
+    CHECK(cell.count == 40 && fabs(cell.mean_m) < 1e-5);
+    /* Pose yaw 90 degrees: the vehicle's forward is the map's +y. */
+    CHECK_STATUS(ri_grid_clear(g), RI_STATUS_OK);
+    CHECK_STATUS(ri_grid_set_extrinsics_rpy(g, 0, 0, 0, 0, 0, 0), RI_STATUS_OK);
+    CHECK_STATUS(ri_grid_set_pose_rpy(g, 0.25f, -0.1f, 0.0f, 0.0f, 0.0f, 1.5707964f),
+                 RI_STATUS_OK);
+    for (i = 0; i < 40; i++) {
+        xyz[3 * i] = 0.2f; /* forward 0.2 m: map (0.25, 0.1) -> cell (1, 2) */
+        xyz[3 * i + 1] = 0.0f;
+        xyz[3 * i + 2] = 0.0f;
+    }
+    CHECK_STATUS(ri_grid_ingest(g, xyz, xyz + 1, xyz + 2, 40, 12, &st), RI_STATUS_OK);
+    CHECK_STATUS(ri_grid_cell(g, 1, 2, &cell), RI_STATUS_OK);
+    CHECK(cell.count == 40);
+    ri_grid_free(g);
+}
+
+static void test_ingest_errors(void)
+{
+    ri_config c = ri_config_default();
+    ri_grid *g = NULL;
+    float xyz[12] = {0.25f, 0, 0, 0.25f, 0, 0, 0.25f, 0, 0, 0.25f, 0, 0};
+    ri_ingest_stats st, zero;
+    size_t s;
+    memset(&zero, 0, sizeof zero);
+    CHECK_STATUS(ri_grid_new(4, 3, &c, 0.0f, -0.3f, &g), RI_STATUS_OK);
+    if (!g) {
+        return;
+    }
+    CHECK_STATUS(ri_grid_ingest(NULL, xyz, xyz + 1, xyz + 2, 4, 12, &st), RI_STATUS_NULL_ARGUMENT);
+    CHECK_STATUS(ri_grid_ingest(g, NULL, xyz + 1, xyz + 2, 4, 12, &st), RI_STATUS_NULL_ARGUMENT);
+    CHECK_STATUS(ri_grid_ingest(g, xyz, NULL, xyz + 2, 4, 12, &st), RI_STATUS_NULL_ARGUMENT);
+    CHECK_STATUS(ri_grid_ingest(g, xyz, xyz + 1, NULL, 4, 12, &st), RI_STATUS_NULL_ARGUMENT);
+    CHECK_STATUS(ri_grid_ingest(g, xyz, xyz + 1, xyz + 2, 4, 12, NULL), RI_STATUS_NULL_ARGUMENT);
+    CHECK_STATUS(ri_grid_ingest(g, NULL, NULL, NULL, 0, 12, &st), RI_STATUS_NULL_ARGUMENT);
+    for (s = 0; s < 4; s++) {
+        memset(&st, 0x5A, sizeof st);
+        CHECK_STATUS(ri_grid_ingest(g, xyz, xyz + 1, xyz + 2, 4, s, &st),
+                     RI_STATUS_STRIDE_TOO_SMALL);
+        CHECK(((const unsigned char *)&st)[0] == 0x5A); /* untouched on error */
+    }
+    /* n * stride beyond the address space: refused before any read. */
+    CHECK_STATUS(ri_grid_ingest(g, xyz, xyz + 1, xyz + 2, SIZE_MAX, 16, &st),
+                 RI_STATUS_INPUT_TOO_LARGE);
+    CHECK_STATUS(ri_grid_ingest(g, xyz, xyz + 1, xyz + 2, SIZE_MAX / 2, 4, &st),
+                 RI_STATUS_INPUT_TOO_LARGE);
+    CHECK_STATUS(ri_grid_ingest(g, xyz, xyz + 1, xyz + 2, 0, 12, &st), RI_STATUS_OK);
+    CHECK(memcmp(&st, &zero, sizeof st) == 0);
+    /* Non-finite and out-of-grid points are counted, not errors. */
+    {
+        float hostile[9] = {NAN, 0, 0, 0.25f, INFINITY, 0, 100.0f, 0, 0};
+        CHECK_STATUS(ri_grid_ingest(g, hostile, hostile + 1, hostile + 2, 3, 12, &st),
+                     RI_STATUS_OK);
+        CHECK(st.points_in == 3 && st.non_finite == 2 && st.out_of_grid == 1 &&
+              st.accepted == 0);
+    }
+    ri_grid_free(g);
+}
+
+/* The same points in the three layouts give bit-identical grids. */
+static void test_layouts_agree(void)
+{
+    const golden_case *gc = &golden_cases[golden_case_count > 1 ? 1 : 0];
+    ri_config cfg = case_config(gc);
+    float ri[LAYOUTS][64];
+    uint32_t counts[LAYOUTS][64];
+    int lay;
+    size_t needed = 0;
+    CHECK(gc->n_cells <= 64);
+    if (gc->n_cells > 64) {
+        return;
+    }
+    for (lay = 0; lay < LAYOUTS; lay++) {
+        ri_grid *g = NULL;
+        ri_ingest_stats st;
+        CHECK_STATUS(ri_grid_new(gc->cols, gc->rows, &cfg, gc->origin_m[0], gc->origin_m[1], &g),
+                     RI_STATUS_OK);
+        if (!g) {
+            return;
+        }
+        CHECK_STATUS(ingest_layout(g, gc, (enum layout)lay, &st), RI_STATUS_OK);
+        CHECK_STATUS(ri_grid_copy_ri(g, ri[lay], 64, &needed), RI_STATUS_OK);
+        CHECK(needed == gc->n_cells);
+        CHECK_STATUS(ri_grid_copy_counts(g, counts[lay], 64, &needed), RI_STATUS_OK);
+        ri_grid_free(g);
+    }
+    CHECK(memcmp(ri[0], ri[1], gc->n_cells * sizeof(float)) == 0);
+    CHECK(memcmp(ri[0], ri[2], gc->n_cells * sizeof(float)) == 0);
+    CHECK(memcmp(counts[0], counts[1], gc->n_cells * sizeof(uint32_t)) == 0);
+    CHECK(memcmp(counts[0], counts[2], gc->n_cells * sizeof(uint32_t)) == 0);
+}
+
+static void test_readouts(void)
+{
+    ri_config c = ri_config_default(), changed;
+    ri_grid *g = NULL;
+    float f[12], small[11], out = -7.0f;
+    uint32_t u[12];
+    uint8_t b[12];
+    size_t needed = 0;
+    ri_cell cell, sentinel_cell;
+    ri_summary sum;
+    ri_geometry geo;
+    ri_config got;
+    int i;
+    CHECK_STATUS(ri_grid_new(4, 3, &c, 0.0f, -0.3f, &g), RI_STATUS_OK);
+    if (!g) {
+        return;
+    }
+    fill_small(g);
+
+    /* Too-small buffers: the needed length is reported and nothing else is written. */
+    for (i = 0; i < 11; i++) {
+        small[i] = -1.0f;
+    }
+    CHECK_STATUS(ri_grid_copy_ri(g, small, 11, &needed), RI_STATUS_BUFFER_TOO_SMALL);
+    CHECK(needed == 12);
+    for (i = 0; i < 11; i++) {
+        CHECK(small[i] == -1.0f);
+    }
+    needed = 0;
+    CHECK_STATUS(ri_grid_copy_ri(g, small, 0, &needed), RI_STATUS_BUFFER_TOO_SMALL);
+    CHECK(needed == 12);
+    needed = 0;
+    CHECK_STATUS(ri_grid_copy_counts(g, u, 3, &needed), RI_STATUS_BUFFER_TOO_SMALL);
+    CHECK(needed == 12);
+    needed = 0;
+    CHECK_STATUS(ri_grid_copy_mean_m(g, f, 11, &needed), RI_STATUS_BUFFER_TOO_SMALL);
+    CHECK(needed == 12);
+    needed = 0;
+    CHECK_STATUS(ri_grid_copy_std_m(g, f, 1, &needed), RI_STATUS_BUFFER_TOO_SMALL);
+    CHECK(needed == 12);
+    needed = 0;
+    CHECK_STATUS(ri_grid_copy_states(g, b, 11, &needed), RI_STATUS_BUFFER_TOO_SMALL);
+    CHECK(needed == 12);
+    /* NULLs */
+    CHECK_STATUS(ri_grid_copy_ri(NULL, f, 12, &needed), RI_STATUS_NULL_ARGUMENT);
+    CHECK_STATUS(ri_grid_copy_ri(g, NULL, 12, &needed), RI_STATUS_NULL_ARGUMENT);
+    CHECK_STATUS(ri_grid_copy_ri(g, f, 12, NULL), RI_STATUS_NULL_ARGUMENT);
+    CHECK_STATUS(ri_grid_copy_counts(g, NULL, 12, &needed), RI_STATUS_NULL_ARGUMENT);
+    CHECK_STATUS(ri_grid_copy_counts(NULL, u, 12, &needed), RI_STATUS_NULL_ARGUMENT);
+    CHECK_STATUS(ri_grid_copy_mean_m(g, f, 12, NULL), RI_STATUS_NULL_ARGUMENT);
+    CHECK_STATUS(ri_grid_copy_std_m(NULL, f, 12, &needed), RI_STATUS_NULL_ARGUMENT);
+    CHECK_STATUS(ri_grid_copy_states(g, NULL, 12, &needed), RI_STATUS_NULL_ARGUMENT);
+    CHECK_STATUS(ri_grid_copy_states(g, b, 12, NULL), RI_STATUS_NULL_ARGUMENT);
+    CHECK_STATUS(ri_grid_cell(NULL, 0, 0, &cell), RI_STATUS_NULL_ARGUMENT);
+    CHECK_STATUS(ri_grid_cell(g, 0, 0, NULL), RI_STATUS_NULL_ARGUMENT);
+    CHECK_STATUS(ri_grid_summary(NULL, &sum), RI_STATUS_NULL_ARGUMENT);
+    CHECK_STATUS(ri_grid_summary(g, NULL), RI_STATUS_NULL_ARGUMENT);
+    CHECK_STATUS(ri_grid_geometry(NULL, &geo), RI_STATUS_NULL_ARGUMENT);
+    CHECK_STATUS(ri_grid_geometry(g, NULL), RI_STATUS_NULL_ARGUMENT);
+    CHECK_STATUS(ri_grid_get_config(NULL, &got), RI_STATUS_NULL_ARGUMENT);
+    CHECK_STATUS(ri_grid_get_config(g, NULL), RI_STATUS_NULL_ARGUMENT);
+    CHECK_STATUS(ri_grid_set_config(NULL, &c), RI_STATUS_NULL_ARGUMENT);
+    CHECK_STATUS(ri_grid_set_config(g, NULL), RI_STATUS_NULL_ARGUMENT);
+    CHECK_STATUS(ri_grid_clear(NULL), RI_STATUS_NULL_ARGUMENT);
+    CHECK_STATUS(ri_grid_step_height_m(NULL, 1, 1, 0.95f, &out), RI_STATUS_NULL_ARGUMENT);
+    CHECK_STATUS(ri_grid_step_height_m(g, 1, 1, 0.95f, NULL), RI_STATUS_NULL_ARGUMENT);
+    CHECK_STATUS(ri_grid_ri_upper_bound(NULL, 1, 1, 0.95f, &out), RI_STATUS_NULL_ARGUMENT);
+    CHECK_STATUS(ri_grid_ri_upper_bound(g, 1, 1, 0.95f, NULL), RI_STATUS_NULL_ARGUMENT);
+
+    /* Exact-size buffers (and larger ones) work. */
+    CHECK_STATUS(ri_grid_copy_counts(g, u, 12, &needed), RI_STATUS_OK);
+    CHECK(needed == 12 && u[1 * 4 + 1] == 40 && u[0 * 4 + 2] == 3 && u[0] == 0);
+    CHECK_STATUS(ri_grid_copy_states(g, b, 12, &needed), RI_STATUS_OK);
+    CHECK(b[5] == RI_CELL_STATE_VALID && b[2] == RI_CELL_STATE_TOO_FEW &&
+          b[0] == RI_CELL_STATE_EMPTY);
+
+    /* Per-cell queries. */
+    memset(&sentinel_cell, 0x33, sizeof sentinel_cell);
+    cell = sentinel_cell;
+    CHECK_STATUS(ri_grid_cell(g, 4, 0, &cell), RI_STATUS_OUTSIDE_GRID);
+    CHECK_STATUS(ri_grid_cell(g, 0, 3, &cell), RI_STATUS_OUTSIDE_GRID);
+    CHECK(memcmp(&cell, &sentinel_cell, sizeof cell) == 0);
+    CHECK_STATUS(ri_grid_cell(g, 2, 0, &cell), RI_STATUS_OK);
+    CHECK(cell.state == RI_CELL_STATE_TOO_FEW && cell.count == 3 && isnan(cell.ri));
+    CHECK_STATUS(ri_grid_cell(g, 1, 1, &cell), RI_STATUS_OK);
+    /* sigma of +-1 cm over 40 points with n - 1: 0.01 sqrt(40/39) m; RI = sigma / 0.09. */
+    CHECK(cell.state == RI_CELL_STATE_VALID && cell.count == 40);
+    CHECK(close_rel(cell.std_m, 0.01 * sqrt(40.0 / 39.0), 1e-4));
+    CHECK(close_rel(cell.ri, 0.01 * sqrt(40.0 / 39.0) / 0.09, 1e-4));
+
+    /* Step height and the RI upper bound. */
+    CHECK_STATUS(ri_grid_step_height_m(g, 1, 1, 0.95f, &out), RI_STATUS_OK);
+    CHECK(close_rel(out, 3.919927969080108 * 0.01 * sqrt(40.0 / 39.0), 1e-4));
+    out = -7.0f;
+    CHECK_STATUS(ri_grid_step_height_m(g, 2, 0, 0.95f, &out), RI_STATUS_CELL_NOT_VALID);
+    CHECK_STATUS(ri_grid_step_height_m(g, 0, 0, 0.95f, &out), RI_STATUS_CELL_NOT_VALID);
+    CHECK_STATUS(ri_grid_step_height_m(g, 9, 0, 0.95f, &out), RI_STATUS_OUTSIDE_GRID);
+    CHECK_STATUS(ri_grid_step_height_m(g, 1, 1, 0.0f, &out), RI_STATUS_PROBABILITY);
+    CHECK_STATUS(ri_grid_step_height_m(g, 1, 1, 1.0f, &out), RI_STATUS_PROBABILITY);
+    CHECK_STATUS(ri_grid_step_height_m(g, 1, 1, NAN, &out), RI_STATUS_PROBABILITY);
+    CHECK(out == -7.0f);
+    CHECK_STATUS(ri_grid_ri_upper_bound(g, 1, 1, 0.95f, &out), RI_STATUS_OK);
+    CHECK(out > cell.ri && out < 2.0f * cell.ri);
+    CHECK_STATUS(ri_grid_ri_upper_bound(g, 2, 0, 0.95f, &out), RI_STATUS_CELL_NOT_VALID);
+    CHECK_STATUS(ri_grid_ri_upper_bound(g, 0, 7, 0.95f, &out), RI_STATUS_OUTSIDE_GRID);
+    CHECK_STATUS(ri_grid_ri_upper_bound(g, 1, 1, -0.5f, &out), RI_STATUS_PROBABILITY);
+
+    /* Config: clearance is a read-out setting; cell size cannot change. */
+    changed = c;
+    changed.clearance_m = 0.18f;
+    CHECK_STATUS(ri_grid_set_config(g, &changed), RI_STATUS_OK);
+    {
+        ri_cell half;
+        CHECK_STATUS(ri_grid_cell(g, 1, 1, &half), RI_STATUS_OK);
+        CHECK(close_rel(half.ri, cell.ri / 2.0, 1e-5) && half.count == 40);
+    }
+    changed.min_points = 50;
+    CHECK_STATUS(ri_grid_set_config(g, &changed), RI_STATUS_OK);
+    CHECK_STATUS(ri_grid_cell(g, 1, 1, &cell), RI_STATUS_OK);
+    CHECK(cell.state == RI_CELL_STATE_TOO_FEW);
+    changed.cell_size_m = 0.3f;
+    CHECK_STATUS(ri_grid_set_config(g, &changed), RI_STATUS_CELL_SIZE);
+    changed = c;
+    changed.clearance_m = NAN;
+    CHECK_STATUS(ri_grid_set_config(g, &changed), RI_STATUS_CLEARANCE);
+    CHECK_STATUS(ri_grid_get_config(g, &got), RI_STATUS_OK);
+    CHECK(got.clearance_m == 0.18f && got.min_points == 50);
+    CHECK_STATUS(ri_grid_set_config(g, &c), RI_STATUS_OK);
+
+    /* Summary, then clear. */
+    CHECK_STATUS(ri_grid_summary(g, &sum), RI_STATUS_OK);
+    CHECK(sum.empty == 10 && sum.too_few == 1 && sum.valid == 1);
+    CHECK(close_rel(sum.max_ri, 0.01 * sqrt(40.0 / 39.0) / 0.09, 1e-4) &&
+          sum.mean_ri == sum.max_ri);
+    CHECK_STATUS(ri_grid_clear(g), RI_STATUS_OK);
+    CHECK_STATUS(ri_grid_summary(g, &sum), RI_STATUS_OK);
+    CHECK(sum.empty == 12 && sum.valid == 0 && isnan(sum.mean_ri));
+    ri_grid_free(g);
+}
+
+static void test_rolling(void)
+{
+    ri_config c = ri_config_default();
+    ri_grid *g = NULL, *edge = NULL;
+    ri_geometry geo;
+    ri_cell cell;
+    int32_t dc = 99, dr = 99;
+    CHECK_STATUS(ri_grid_new(4, 3, &c, 0.0f, -0.3f, &g), RI_STATUS_OK);
+    if (!g) {
+        return;
+    }
+    fill_small(g); /* cell (1, 1) valid, (2, 0) too few */
+    CHECK_STATUS(ri_grid_scroll(NULL, 1, 0), RI_STATUS_NULL_ARGUMENT);
+    CHECK_STATUS(ri_grid_scroll(g, 1, 0), RI_STATUS_OK);
+    CHECK_STATUS(ri_grid_geometry(g, &geo), RI_STATUS_OK);
+    CHECK(fabs(geo.origin_m[0] - 0.2f) < 1e-6 && fabs(geo.origin_m[1] + 0.3f) < 1e-6);
+    CHECK_STATUS(ri_grid_cell(g, 0, 1, &cell), RI_STATUS_OK);
+    CHECK(cell.count == 40);
+    CHECK_STATUS(ri_grid_cell(g, 1, 0, &cell), RI_STATUS_OK);
+    CHECK(cell.count == 3);
+    CHECK_STATUS(ri_grid_cell(g, 3, 1, &cell), RI_STATUS_OK);
+    CHECK(cell.state == RI_CELL_STATE_EMPTY);
+    CHECK_STATUS(ri_grid_scroll(g, -1, 0), RI_STATUS_OK);
+    CHECK_STATUS(ri_grid_cell(g, 1, 1, &cell), RI_STATUS_OK);
+    CHECK(cell.count == 40);
+
+    CHECK_STATUS(ri_grid_follow(NULL, 0, 0, &dc, &dr), RI_STATUS_NULL_ARGUMENT);
+    CHECK_STATUS(ri_grid_follow(g, 0, 0, NULL, &dr), RI_STATUS_NULL_ARGUMENT);
+    CHECK_STATUS(ri_grid_follow(g, 0, 0, &dc, NULL), RI_STATUS_NULL_ARGUMENT);
+    CHECK(dc == 99 && dr == 99);
+    /* Centre on map (2.0, 0.0): origin x = 2.0 - 0.4 = 1.6 -> 8 columns on. */
+    CHECK_STATUS(ri_grid_follow(g, 2.0f, 0.0f, &dc, &dr), RI_STATUS_OK);
+    CHECK(dc == 8 && dr == 0);
+    CHECK_STATUS(ri_grid_follow(g, 2.0f, 0.0f, &dc, &dr), RI_STATUS_OK);
+    CHECK(dc == 0 && dr == 0);
+    CHECK_STATUS(ri_grid_geometry(g, &geo), RI_STATUS_OK);
+    CHECK(fabs(geo.origin_m[0] - 1.6f) < 1e-5);
+    {
+        ri_summary s;
+        CHECK_STATUS(ri_grid_summary(g, &s), RI_STATUS_OK);
+        CHECK(s.empty == 12); /* everything scrolled out */
+    }
+    /* A scroll whose origin would overflow float is refused and changes nothing. */
+    CHECK_STATUS(ri_grid_new(1, 1, &c, 3.0e38f, 0.0f, &edge), RI_STATUS_OK);
+    if (edge) {
+        ri_config huge = c;
+        huge.cell_size_m = 1.0e37f;
+        ri_grid_free(edge);
+        edge = NULL;
+        CHECK_STATUS(ri_grid_new(1, 1, &huge, 3.0e38f, 0.0f, &edge), RI_STATUS_OK);
+        CHECK_STATUS(ri_grid_scroll(edge, 10, 0), RI_STATUS_ORIGIN);
+        CHECK_STATUS(ri_grid_geometry(edge, &geo), RI_STATUS_OK);
+        CHECK(geo.origin_m[0] == 3.0e38f);
+        ri_grid_free(edge);
+    }
+    ri_grid_free(g);
+}
+
+static void test_merge(void)
+{
+    const golden_case *gc = &golden_cases[0];
+    ri_config cfg = case_config(gc);
+    ri_grid *a = NULL, *b = NULL, *other = NULL;
+    ri_ingest_stats st;
+    uint32_t overflowed = 77;
+    size_t half = gc->n_points / 2;
+    CHECK_STATUS(ri_grid_new(gc->cols, gc->rows, &cfg, gc->origin_m[0], gc->origin_m[1], &a),
+                 RI_STATUS_OK);
+    CHECK_STATUS(ri_grid_new(gc->cols, gc->rows, &cfg, gc->origin_m[0], gc->origin_m[1], &b),
+                 RI_STATUS_OK);
+    CHECK_STATUS(ri_grid_new(gc->cols + 1, gc->rows, &cfg, gc->origin_m[0], gc->origin_m[1],
+                             &other),
+                 RI_STATUS_OK);
+    if (!a || !b || !other) {
+        return;
+    }
+    /* Two halves on two grids (as two threads would), merged = the golden grid. */
+    CHECK_STATUS(ri_grid_ingest(a, gc->xyz, gc->xyz + 1, gc->xyz + 2, half, 12, &st),
+                 RI_STATUS_OK);
+    CHECK_STATUS(ri_grid_ingest(b, gc->xyz + 3 * half, gc->xyz + 3 * half + 1,
+                                gc->xyz + 3 * half + 2, gc->n_points - half, 12, &st),
+                 RI_STATUS_OK);
+    CHECK_STATUS(ri_grid_merge(NULL, b, &overflowed), RI_STATUS_NULL_ARGUMENT);
+    CHECK_STATUS(ri_grid_merge(a, NULL, &overflowed), RI_STATUS_NULL_ARGUMENT);
+    CHECK_STATUS(ri_grid_merge(a, b, NULL), RI_STATUS_NULL_ARGUMENT);
+    CHECK_STATUS(ri_grid_merge(a, a, &overflowed), RI_STATUS_SAME_GRID);
+    CHECK_STATUS(ri_grid_merge(a, other, &overflowed), RI_STATUS_DIMENSIONS);
+    CHECK(overflowed == 77);
+    CHECK_STATUS(ri_grid_merge(a, b, &overflowed), RI_STATUS_OK);
+    CHECK(overflowed == 0);
+    check_cells(a, gc, "merged halves");
+    ri_grid_free(a);
+    ri_grid_free(b);
+    ri_grid_free(other);
+}
+
+int main(void)
+{
+    test_status_and_version();
+    test_config();
+    test_init();
+    test_heap();
+    test_transforms();
+    test_ingest_errors();
+    test_layouts_agree();
+    test_readouts();
+    test_rolling();
+    test_merge();
+    test_golden();
+    printf("c-api: %u passed, %u failed\n", passed, failed);
+    return failed == 0 ? 0 : 1;
+}

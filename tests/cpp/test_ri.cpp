@@ -1,0 +1,308 @@
+// C++17 test of include/ri.hpp (built by tests/c/run.sh with -std=c++17 -Wall -Wextra
+// -Werror -pedantic and ASan/UBSan). Checks the RAII wrapper, both error styles, the
+// three point layouts and the golden vectors (tests/golden/vectors.json via the
+// generated ri_golden.h). Prints "cpp-api: N passed, M failed".
+#include "ri.hpp"
+#include "ri_golden.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <numeric>
+#include <string>
+#include <type_traits>
+#include <vector>
+
+namespace {
+
+unsigned passed = 0;
+unsigned failed = 0;
+
+void check(bool ok, const char *what, int line)
+{
+    if (ok) {
+        ++passed;
+    } else {
+        ++failed;
+        std::fprintf(stderr, "FAIL %s:%d: %s\n", __FILE__, line, what);
+    }
+}
+#define CHECK(cond) check(static_cast<bool>(cond), #cond, __LINE__)
+
+template <class F>
+ri::status throws_status(F &&f)
+{
+    try {
+        f();
+    } catch (const ri::error &e) {
+        return e.code_status();
+    }
+    return ri::status::ok;
+}
+
+bool close_rel(double got, double want, double rel) { return std::fabs(got - want) <= rel * std::fabs(want); }
+
+// pcl::PointXYZ: x, y, z plus padding, 16-byte aligned.
+struct alignas(16) PointXYZ {
+    float x, y, z;
+    float data_pad;
+};
+static_assert(sizeof(PointXYZ) == 16, "PCL layout");
+
+ri::Config case_config(const golden_case &gc)
+{
+    ri::Config c = ri::default_config();
+    c.cell_size_m = gc.cell_size_m;
+    c.clearance_m = gc.clearance_m;
+    c.min_points = gc.min_points;
+    return c;
+}
+
+void check_golden_cells(const ri::GridRef &g, const golden_case &gc, const char *label)
+{
+    unsigned bad = 0;
+    std::vector<float> ri = g.ri_values();
+    std::vector<std::uint32_t> counts = g.counts();
+    std::vector<float> mean = g.mean_m();
+    std::vector<float> sd = g.std_m();
+    std::vector<std::uint8_t> states = g.states();
+    CHECK(ri.size() == gc.n_cells && counts.size() == gc.n_cells && states.size() == gc.n_cells);
+    std::size_t i = 0;
+    for (const ri::Cell &c : g.cells()) {
+        const golden_cell &e = gc.cells[i];
+        bool ok = c.col == e.col && c.row == e.row && c.count == e.count &&
+                  static_cast<int>(c.state) == e.state && counts[i] == e.count &&
+                  states[i] == static_cast<std::uint8_t>(e.state);
+        if (e.state == RI_CELL_STATE_VALID) {
+            ok = ok && c.valid() && close_rel(c.ri, e.ri, GOLDEN_RI_REL) &&
+                 close_rel(c.std_m, e.std_m, GOLDEN_STD_REL) &&
+                 std::fabs(c.mean_m - e.mean_m) <= GOLDEN_MEAN_ABS_M &&
+                 close_rel(ri[i], e.ri, GOLDEN_RI_REL) && close_rel(sd[i], e.std_m, GOLDEN_STD_REL) &&
+                 std::fabs(mean[i] - e.mean_m) <= GOLDEN_MEAN_ABS_M;
+        } else {
+            ok = ok && !c.valid() && std::isnan(c.ri) && std::isnan(ri[i]);
+        }
+        if (!ok) {
+            ++bad;
+            std::fprintf(stderr, "  %s: cell %zu mismatch\n", label, i);
+        }
+        ++i;
+    }
+    CHECK(i == gc.n_cells);
+    check(bad == 0, label, __LINE__);
+}
+
+void test_golden()
+{
+    for (std::size_t k = 0; k < golden_case_count; ++k) {
+        const golden_case &gc = golden_cases[k];
+        const double *e = gc.extrinsics.t;
+        const double *p = gc.pose.t;
+        for (int layout = 0; layout < 3; ++layout) {
+            ri::Grid g(gc.cols, gc.rows, case_config(gc), {gc.origin_m[0], gc.origin_m[1]});
+            g.set_extrinsics({float(e[0]), float(e[1]), float(e[2])}, float(e[3]), float(e[4]),
+                             float(e[5]));
+            g.set_pose({float(p[0]), float(p[1]), float(p[2])}, float(p[3]), float(p[4]),
+                       float(p[5]));
+            ri::IngestStats st{};
+            const std::size_t n = gc.n_points;
+            if (layout == 0) {
+                st = g.ingest_interleaved(ri::span<const float>(gc.xyz, 3 * n));
+            } else if (layout == 1) {
+                std::vector<float> x(n), y(n), z(n);
+                for (std::size_t i = 0; i < n; ++i) {
+                    x[i] = gc.xyz[3 * i];
+                    y[i] = gc.xyz[3 * i + 1];
+                    z[i] = gc.xyz[3 * i + 2];
+                }
+                st = g.ingest_planar(x, y, z);
+            } else {
+                std::vector<PointXYZ> pts(n);
+                for (std::size_t i = 0; i < n; ++i) {
+                    pts[i] = PointXYZ{gc.xyz[3 * i], gc.xyz[3 * i + 1], gc.xyz[3 * i + 2], 1.0f};
+                }
+                st = g.ingest_points(pts);
+            }
+            CHECK(st.points_in == gc.points_in && st.non_finite == gc.non_finite &&
+                  st.out_of_grid == gc.out_of_grid && st.accepted == gc.accepted);
+            std::string label = std::string("golden ") + gc.name + " layout " + std::to_string(layout);
+            check_golden_cells(g, gc, label.c_str());
+        }
+    }
+}
+
+void test_errors()
+{
+    CHECK(std::string(ri::version()) == RI_EXPECTED_VERSION);
+    CHECK(!ri::validate(ri::default_config()));
+    ri::Config bad = ri::default_config();
+    bad.min_points = 1;
+    CHECK(ri::validate(bad) == ri::status::min_points);
+    CHECK(ri::validate(bad).category() == ri::category());
+    CHECK(ri::validate(bad).message() == ri_status_str(RI_STATUS_MIN_POINTS));
+    CHECK(std::string(ri::category().name()) == "ri");
+
+    CHECK(throws_status([&] { ri::Grid g(4, 3, bad); }) == ri::status::min_points);
+    CHECK(throws_status([] { ri::Grid g(0, 3); }) == ri::status::dimensions);
+    CHECK(throws_status([] { ri::Grid g(65536, 65536); }) == ri::status::dimensions);
+    CHECK(throws_status([] { ri::Grid g(4, 3, ri::default_config(), {NAN, 0.0f}); }) ==
+          ri::status::origin);
+    try {
+        ri::Grid g(4, 3, bad);
+        CHECK(!"no throw");
+    } catch (const std::system_error &e) { // ri::error is a std::system_error
+        CHECK(e.code() == ri::status::min_points);
+        CHECK(std::string(e.what()).find("min_points") != std::string::npos);
+    }
+
+    std::error_code ec;
+    ri::Grid none(4, 3, bad, {0.0f, 0.0f}, ec);
+    CHECK(ec == ri::status::min_points && !none);
+    ri::Grid g(4, 3, ri::default_config(), {0.0f, -0.3f}, ec);
+    CHECK(!ec && g);
+
+    CHECK(throws_status([&] { g.set_extrinsics({NAN, 0, 0}, 0, 0, 0); }) ==
+          ri::status::transform_non_finite);
+    std::array<float, 16> scaled = {2, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};
+    CHECK(!g.set_pose(scaled, ec) && ec == ri::status::transform_not_rigid);
+    std::array<float, 16> ident = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};
+    CHECK(g.set_pose(ident, ec) && !ec);
+    g.set_extrinsics(ident);
+
+    float xyz[6] = {0.25f, 0.0f, 0.0f, 0.25f, 0.0f, 0.0f};
+    CHECK(throws_status([&] { g.ingest(xyz, xyz + 1, xyz + 2, 2, 2); }) ==
+          ri::status::stride_too_small);
+    CHECK(throws_status([&] { g.ingest(nullptr, xyz + 1, xyz + 2, 2, 12); }) ==
+          ri::status::null_argument);
+    g.ingest_interleaved(ri::span<const float>(xyz, 6), ec);
+    CHECK(!ec);
+    g.ingest_interleaved(ri::span<const float>(xyz, 5), ec);
+    CHECK(ec == std::errc::invalid_argument);
+    std::vector<float> a(3), b(2);
+    g.ingest_planar(a, a, b, ec);
+    CHECK(ec == std::errc::invalid_argument);
+    bool threw_invalid = false;
+    try {
+        g.ingest_planar(a, b, a);
+    } catch (const ri::error &) {
+        CHECK(!"not an ri::error");
+    } catch (const std::system_error &e) {
+        threw_invalid = e.code() == std::errc::invalid_argument;
+    }
+    CHECK(threw_invalid);
+    CHECK(g.ingest_points(static_cast<const PointXYZ *>(nullptr), 3, ec).points_in == 0 &&
+          ec == ri::status::null_argument);
+
+    CHECK(throws_status([&] { (void)g.cell(4, 0); }) == ri::status::outside_grid);
+    g.cell(0, 3, ec);
+    CHECK(ec == ri::status::outside_grid);
+    CHECK(throws_status([&] { (void)g.step_height_m(1, 1); }) == ri::status::cell_not_valid);
+    CHECK(throws_status([&] { (void)g.ri_upper_bound(9, 9); }) == ri::status::outside_grid);
+
+    std::vector<float> small(11);
+    std::size_t needed = 0;
+    CHECK(!g.copy_ri(small, needed, ec) && ec == ri::status::buffer_too_small && needed == 12);
+    needed = 0;
+    CHECK(!g.copy_counts({}, needed, ec) && ec == ri::status::buffer_too_small && needed == 12);
+    std::vector<std::uint8_t> st(12);
+    CHECK(g.copy_states(st, needed, ec) && !ec);
+    std::array<float, 12> arr{};
+    CHECK(g.copy_mean_m(arr, needed, ec) && g.copy_std_m(arr, needed, ec));
+
+    ri::Config bigger = ri::default_config();
+    bigger.cell_size_m = 0.5f;
+    CHECK(throws_status([&] { g.set_config(bigger); }) == ri::status::cell_size);
+}
+
+void test_grid()
+{
+    // 40 points in cell (1, 1), a ±1 cm ripple, as PCL points.
+    std::vector<PointXYZ> cloud;
+    for (int i = 0; i < 40; ++i) {
+        cloud.push_back(PointXYZ{0.25f + 0.001f * i, 0.0f, (i % 2) ? 0.01f : -0.01f, 0.0f});
+    }
+    ri::Grid g(4, 3, ri::default_config(), {0.0f, -0.3f});
+    CHECK(g.cols() == 4 && g.rows() == 3 && g.cell_count() == 12);
+    ri::IngestStats st = g.ingest_points(cloud);
+    CHECK(st.accepted == 40);
+    const double sigma = 0.01 * std::sqrt(40.0 / 39.0);
+    ri::Cell c = g.cell(1, 1);
+    CHECK(c.valid() && c.count == 40 && close_rel(c.std_m, sigma, 1e-4) &&
+          close_rel(c.ri, sigma / 0.09, 1e-4));
+    CHECK(close_rel(g.step_height_m(1, 1), 3.919927969080108 * sigma, 1e-4));
+    CHECK(g.ri_upper_bound(1, 1, 0.95f) > c.ri);
+    ri::Summary s = g.summary();
+    CHECK(s.valid == 1 && s.empty == 11);
+    auto n_valid = std::count_if(g.cells().begin(), g.cells().end(),
+                                 [](const ri::Cell &x) { return x.valid(); });
+    CHECK(n_valid == 1);
+
+    ri::Config cfg = g.config();
+    cfg.clearance_m = 0.18f;
+    g.set_config(cfg);
+    CHECK(close_rel(g.cell(1, 1).ri, sigma / 0.18, 1e-4));
+
+    // Move: the grid (and its cells) go with the storage.
+    ri::Grid moved = std::move(g);
+    CHECK(!g && moved && moved.cell(1, 1).count == 40);
+    ri::Grid other(4, 3, ri::default_config(), {0.0f, -0.3f});
+    other = std::move(moved);
+    CHECK(other.cell(1, 1).count == 40);
+    static_assert(!std::is_copy_constructible<ri::Grid>::value, "move-only");
+
+    // Rolling map.
+    CHECK(other.scroll(1, 0));
+    CHECK(other.cell(0, 1).count == 40 && other.cell(3, 1).state == ri::cell_state::empty);
+    auto d = other.follow(2.0f, 0.0f);
+    CHECK(d.first == 7 && d.second == 0);
+    CHECK(other.summary().empty == 12);
+
+    // Merge two grids, as two threads would fill them.
+    ri::Grid a(4, 3, ri::default_config(), {0.0f, -0.3f});
+    ri::Grid b(4, 3, ri::default_config(), {0.0f, -0.3f});
+    a.ingest_points(cloud.data(), 20);
+    b.ingest_points(cloud.data() + 20, 20);
+    CHECK(a.merge(b) == 0);
+    CHECK(a.cell(1, 1).count == 40 && close_rel(a.cell(1, 1).std_m, sigma, 1e-4));
+    std::error_code ec;
+    a.merge(a, ec);
+    CHECK(ec == ri::status::same_grid);
+    ri::Grid wide(5, 3, ri::default_config(), {0.0f, -0.3f});
+    CHECK(throws_status([&] { a.merge(wide); }) == ri::status::dimensions);
+
+    a.clear();
+    CHECK(a.summary().empty == 12);
+}
+
+void test_in_place()
+{
+    // A grid in a static buffer, as on a board without a heap.
+    alignas(RI_GRID_ALIGN) static unsigned char storage[4096];
+    std::size_t size = ri::GridRef::storage_size(8, 8);
+    CHECK(size > 0 && size <= sizeof storage);
+    std::error_code ec;
+    ri::GridRef g = ri::GridRef::in_place(storage, sizeof storage, 8, 8, ri::default_config(),
+                                          {0.0f, 0.0f}, ec);
+    CHECK(!ec && g && g.handle() == reinterpret_cast<ri_grid *>(storage));
+    ri::GridRef::in_place(storage + 4, sizeof storage - 4, 8, 8, ri::default_config(),
+                          {0.0f, 0.0f}, ec);
+    CHECK(ec == ri::status::storage_misaligned);
+    CHECK(throws_status([&] { ri::GridRef::in_place(storage, size - 1, 8, 8); }) ==
+          ri::status::storage_too_small);
+    float xyz[3] = {0.1f, 0.1f, 0.0f};
+    CHECK(g.ingest(xyz, xyz + 1, xyz + 2, 1, 12).accepted == 1);
+    CHECK(g.cell(0, 0).count == 1 && g.cell(0, 0).state == ri::cell_state::too_few);
+}
+
+} // namespace
+
+int main()
+{
+    test_errors();
+    test_grid();
+    test_in_place();
+    test_golden();
+    std::printf("cpp-api: %u passed, %u failed\n", passed, failed);
+    return failed == 0 ? 0 : 1;
+}
