@@ -101,7 +101,13 @@ pub(super) fn read(
         };
         if let Err(e) = result {
             let detail = format!("element `{}`: {e}", element.name);
-            return Err(if e.kind() == std::io::ErrorKind::UnexpectedEof {
+            // ply-rs-bw sometimes wraps an end-of-file in another error kind; its
+            // message still says so.
+            let text = e.to_string();
+            let eof = e.kind() == std::io::ErrorKind::UnexpectedEof
+                || text.contains("UnexpectedEof")
+                || text.contains("fill whole buffer");
+            return Err(if eof {
                 ReadError::Truncated {
                     format: FORMAT,
                     detail,

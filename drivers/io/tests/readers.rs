@@ -1,0 +1,338 @@
+//! Every reader against files written independently of it: LAS/LAZ by the `las`
+//! crate's writer, PCD and PLY as bytes built by hand here, XYZ as text. Coordinates
+//! are UTM-sized so the f64 origin handling is exercised on every format.
+
+use ri_io::{read_cloud, Format, GeoKeys, ReadError, ReadOptions, UpAxis};
+use std::io::Cursor;
+
+/// UTM-like points: easting ~273 000 m, northing ~5 274 000 m, with millimetre
+/// fractions that an f32 on its own would lose (f32 spacing at 5.27e6 is 0.5 m).
+fn utm_points() -> Vec<[f64; 3]> {
+    (0..200)
+        .map(|i| {
+            let f = f64::from(i);
+            [
+                273_357.001 + 0.137 * f,
+                5_274_357.002 + 0.071 * f,
+                789.003 + 0.005 * (f * 0.7).sin(),
+            ]
+        })
+        .collect()
+}
+
+/// Asserts every point came back within `tol_m` of the original, in order.
+fn assert_points(cloud: &ri_io::PointCloud, expected: &[[f64; 3]], tol_m: f64) {
+    assert_eq!(cloud.len(), expected.len(), "point count");
+    for (i, e) in expected.iter().enumerate() {
+        let got = cloud.point_world_m(i).expect("point exists");
+        for a in 0..3 {
+            assert!(
+                (got[a] - e[a]).abs() <= tol_m,
+                "point {i} axis {a}: got {} expected {}",
+                got[a],
+                e[a]
+            );
+        }
+    }
+}
+
+fn write_las(points: &[[f64; 3]], compressed: bool, geo_keys: Option<&[u16]>) -> Vec<u8> {
+    let mut builder = las::Builder::from((1, 2));
+    builder.point_format = las::point::Format::new(1).expect("format 1");
+    builder.point_format.is_compressed = compressed;
+    // Millimetre quantisation, as surveys use.
+    builder.transforms = las::Vector {
+        x: las::Transform {
+            scale: 0.001,
+            offset: 273_000.0,
+        },
+        y: las::Transform {
+            scale: 0.001,
+            offset: 5_274_000.0,
+        },
+        z: las::Transform {
+            scale: 0.001,
+            offset: 0.0,
+        },
+    };
+    if let Some(keys) = geo_keys {
+        builder.vlrs.push(las::Vlr {
+            user_id: "LASF_Projection".into(),
+            record_id: 34735,
+            description: String::new(),
+            data: keys.iter().flat_map(|k| k.to_le_bytes()).collect(),
+        });
+    }
+    let header = builder.into_header().expect("header");
+    let mut writer = las::Writer::new(Cursor::new(Vec::new()), header).expect("writer");
+    for p in points {
+        writer
+            .write_point(las::Point {
+                x: p[0],
+                y: p[1],
+                z: p[2],
+                gps_time: Some(0.0),
+                ..Default::default()
+            })
+            .expect("write point");
+    }
+    writer.into_inner().expect("finish").into_inner()
+}
+
+#[test]
+fn las_keeps_utm_millimetres_and_crs() {
+    let pts = utm_points();
+    let keys = [1u16, 1, 0, 2, 1024, 0, 1, 1, 3072, 0, 1, 32633];
+    let bytes = write_las(&pts, false, Some(&keys));
+    assert_eq!(Format::detect(Some("survey.las"), &bytes), Ok(Format::Las));
+    let cloud = read_cloud(&bytes, Format::Las, &ReadOptions::default()).expect("read");
+    // LAS stores millimetres; the reader must not lose any of them on the way to f32.
+    assert_points(&cloud, &pts, 0.0006);
+    assert_eq!(
+        cloud.geo_keys.as_ref().map(GeoKeys::epsg),
+        Some(Some(32633))
+    );
+    // The origin is near the data, so the f32 remainders are small.
+    assert!((cloud.origin_m[0] - 273_370.0).abs() < 20.0);
+}
+
+#[test]
+fn laz_reads_like_las() {
+    let pts = utm_points();
+    let bytes = write_las(&pts, true, None);
+    assert_eq!(Format::sniff(&bytes), Some(Format::Laz));
+    let cloud = read_cloud(&bytes, Format::Laz, &ReadOptions::default()).expect("read");
+    assert_points(&cloud, &pts, 0.0006);
+}
+
+#[test]
+fn truncated_las_and_laz_are_errors() {
+    let pts = utm_points();
+    for compressed in [false, true] {
+        let bytes = write_las(&pts, compressed, None);
+        let format = if compressed { Format::Laz } else { Format::Las };
+        for cut in [bytes.len() - 7, bytes.len() / 2, 100] {
+            let r = read_cloud(&bytes[..cut], format, &ReadOptions::default());
+            assert!(
+                matches!(r, Err(ReadError::Truncated { .. } | ReadError::Malformed { .. })),
+                "{format} cut at {cut}: {r:?}"
+            );
+        }
+    }
+    // An uncompressed cut is reported as truncated, with the numbers.
+    let bytes = write_las(&pts, false, None);
+    let err = read_cloud(&bytes[..bytes.len() - 10], Format::Las, &ReadOptions::default())
+        .expect_err("truncated");
+    let msg = err.to_string();
+    assert!(msg.contains("truncated") && msg.contains("200 points"), "{msg}");
+}
+
+fn pcd_header(data: &str, n: usize, fields: &str, size: &str, ty: &str, count: &str) -> String {
+    format!(
+        "# .PCD v0.7 - Point Cloud Data file format\nVERSION 0.7\nFIELDS {fields}\nSIZE {size}\n\
+         TYPE {ty}\nCOUNT {count}\nWIDTH {n}\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS {n}\nDATA {data}\n"
+    )
+}
+
+#[test]
+fn pcd_ascii_with_f64_fields() {
+    let pts = utm_points();
+    let mut text = pcd_header("ascii", pts.len(), "x y z intensity", "8 8 8 4", "F F F F", "1 1 1 1");
+    for p in &pts {
+        text.push_str(&format!("{:.3} {:.3} {:.3} 7.5\n", p[0], p[1], p[2]));
+    }
+    let cloud = read_cloud(text.as_bytes(), Format::Pcd, &ReadOptions::default()).expect("read");
+    assert_points(&cloud, &pts, 0.0006);
+}
+
+#[test]
+fn pcd_binary_with_f32_and_nan_points() {
+    // Organised PCL clouds mark missing returns with NaN; they are skipped and counted.
+    let local: Vec<[f32; 3]> = vec![[1.25, -2.5, 0.125], [f32::NAN, f32::NAN, f32::NAN], [3.0, 4.0, -0.5]];
+    let mut bytes = pcd_header("binary", 3, "x y z rgb", "4 4 4 4", "F F F U", "1 1 1 1").into_bytes();
+    for p in &local {
+        for v in p {
+            bytes.extend_from_slice(&v.to_le_bytes());
+        }
+        bytes.extend_from_slice(&0x00ff_0000u32.to_le_bytes());
+    }
+    let cloud = read_cloud(&bytes, Format::Pcd, &ReadOptions::default()).expect("read");
+    assert_eq!(cloud.non_finite, 1);
+    let expected = [[1.25, -2.5, 0.125], [3.0, 4.0, -0.5]];
+    assert_points(&cloud, &expected, 1e-6);
+
+    // Cut inside the last record.
+    let r = read_cloud(&bytes[..bytes.len() - 5], Format::Pcd, &ReadOptions::default());
+    assert!(matches!(r, Err(ReadError::Truncated { .. })), "{r:?}");
+}
+
+#[test]
+fn pcd_problems_are_errors() {
+    let opts = ReadOptions::default();
+    // No z field.
+    let text = pcd_header("ascii", 1, "x y intensity", "4 4 4", "F F F", "1 1 1") + "1 2 3\n";
+    let r = read_cloud(text.as_bytes(), Format::Pcd, &opts);
+    assert!(matches!(r, Err(ReadError::NoCoordinates { .. })), "{r:?}");
+    // A word where a number belongs.
+    let text = pcd_header("ascii", 2, "x y z", "4 4 4", "F F F", "1 1 1") + "1 2 3\n1 two 3\n";
+    let r = read_cloud(text.as_bytes(), Format::Pcd, &opts);
+    assert!(matches!(r, Err(ReadError::Malformed { .. })), "{r:?}");
+    // Fewer lines than POINTS says.
+    let text = pcd_header("ascii", 3, "x y z", "4 4 4", "F F F", "1 1 1") + "1 2 3\n";
+    let r = read_cloud(text.as_bytes(), Format::Pcd, &opts);
+    assert!(matches!(r, Err(ReadError::Truncated { .. })), "{r:?}");
+    // A header that is not PCD at all.
+    let r = read_cloud(b"VERSION 0.7\nFIELDS x y z\nnonsense\n", Format::Pcd, &opts);
+    assert!(r.is_err(), "{r:?}");
+}
+
+fn ply_header(format: &str, n: usize, xyz_type: &str) -> String {
+    format!(
+        "ply\nformat {format} 1.0\ncomment written by hand\nelement vertex {n}\n\
+         property {xyz_type} x\nproperty {xyz_type} y\nproperty {xyz_type} z\nproperty uchar red\n\
+         element face 1\nproperty list uchar int vertex_indices\nend_header\n"
+    )
+}
+
+#[test]
+fn ply_ascii_with_a_face_element() {
+    let pts = utm_points();
+    let mut text = ply_header("ascii", pts.len(), "double");
+    for p in &pts {
+        text.push_str(&format!("{:.3} {:.3} {:.3} 200\n", p[0], p[1], p[2]));
+    }
+    text.push_str("3 0 1 2\n");
+    let cloud = read_cloud(text.as_bytes(), Format::Ply, &ReadOptions::default()).expect("read");
+    assert_points(&cloud, &pts, 0.0006);
+}
+
+fn ply_binary_le(pts: &[[f64; 3]]) -> Vec<u8> {
+    let mut bytes = ply_header("binary_little_endian", pts.len(), "double").into_bytes();
+    for p in pts {
+        for v in p {
+            bytes.extend_from_slice(&v.to_le_bytes());
+        }
+        bytes.push(200);
+    }
+    bytes.push(3);
+    for i in 0i32..3 {
+        bytes.extend_from_slice(&i.to_le_bytes());
+    }
+    bytes
+}
+
+#[test]
+fn ply_binary_little_endian() {
+    let pts = utm_points();
+    let bytes = ply_binary_le(&pts);
+    assert_eq!(Format::sniff(&bytes), Some(Format::Ply));
+    let cloud = read_cloud(&bytes, Format::Ply, &ReadOptions::default()).expect("read");
+    assert_points(&cloud, &pts, 0.0006);
+}
+
+#[test]
+fn ply_float_y_up_is_remapped() {
+    // A graphics-style y-up file: the elevation is y.
+    let mut bytes = b"ply\nformat binary_little_endian 1.0\nelement vertex 2\nproperty float x\n\
+property float y\nproperty float z\nend_header\n"
+        .to_vec();
+    for v in [1.0f32, 0.5, 2.0, 3.0, 0.25, 4.0] {
+        bytes.extend_from_slice(&v.to_le_bytes());
+    }
+    let opts = ReadOptions { up_axis: UpAxis::Y };
+    let cloud = read_cloud(&bytes, Format::Ply, &opts).expect("read");
+    // (x, y, z) → (z, x, y): elevation is the input's y.
+    assert_points(&cloud, &[[2.0, 1.0, 0.5], [4.0, 3.0, 0.25]], 1e-6);
+}
+
+#[test]
+fn ply_problems_are_errors() {
+    let pts = utm_points();
+    let opts = ReadOptions::default();
+    let bytes = ply_binary_le(&pts);
+    // Cut in the vertex list, and cut in the face list.
+    for cut in [bytes.len() / 2, bytes.len() - 3] {
+        let r = read_cloud(&bytes[..cut], Format::Ply, &opts);
+        assert!(matches!(r, Err(ReadError::Truncated { .. })), "cut {cut}: {r:?}");
+    }
+    // Ascii with a word in place of a number.
+    let text = ply_header("ascii", 1, "float") + "1 2 zzz 4\n3 0 1 2\n";
+    let r = read_cloud(text.as_bytes(), Format::Ply, &opts);
+    assert!(matches!(r, Err(ReadError::Malformed { .. })), "{r:?}");
+    // No z property.
+    let text = "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\nend_header\n1 2\n";
+    let r = read_cloud(text.as_bytes(), Format::Ply, &opts);
+    assert!(matches!(r, Err(ReadError::NoCoordinates { .. })), "{r:?}");
+    // A broken header.
+    let r = read_cloud(b"ply\nformat ascii 1.0\nelement vertex x\nend_header\n", Format::Ply, &opts);
+    assert!(matches!(r, Err(ReadError::Malformed { .. })), "{r:?}");
+}
+
+#[test]
+fn xyz_text_variants() {
+    let pts = utm_points();
+    let opts = ReadOptions::default();
+    // Space-separated, no header, comments and blank lines.
+    let mut text = String::from("# exported by hand\n\n");
+    for p in &pts {
+        text.push_str(&format!("{:.3} {:.3} {:.3}\n", p[0], p[1], p[2]));
+    }
+    let cloud = read_cloud(text.as_bytes(), Format::Xyz, &opts).expect("read");
+    assert_points(&cloud, &pts, 0.0006);
+    // CSV with a header naming the columns in another order.
+    let mut csv = String::from("id,Z,X,Y\n");
+    for (i, p) in pts.iter().enumerate() {
+        csv.push_str(&format!("{i},{:.3},{:.3},{:.3}\r\n", p[2], p[0], p[1]));
+    }
+    let cloud = read_cloud(csv.as_bytes(), Format::Xyz, &opts).expect("read");
+    assert_points(&cloud, &pts, 0.0006);
+}
+
+#[test]
+fn xyz_problems_are_errors() {
+    let opts = ReadOptions::default();
+    let r = read_cloud(b"1 2 3\n4 5\n6 7 8\n", Format::Xyz, &opts);
+    let msg = format!("{}", r.as_ref().expect_err("short line"));
+    assert!(matches!(r, Err(ReadError::Malformed { .. })) && msg.contains("line 2"), "{msg}");
+    let r = read_cloud(b"1 2 3\n4 5 abc\n", Format::Xyz, &opts);
+    assert!(matches!(r, Err(ReadError::Malformed { .. })), "{r:?}");
+    // Cut mid-line at the end of the file.
+    let r = read_cloud(b"1 2 3\n4 5 6\n7 8", Format::Xyz, &opts);
+    assert!(matches!(r, Err(ReadError::Truncated { .. })), "{r:?}");
+    let r = read_cloud(b"# only a comment\n", Format::Xyz, &opts);
+    assert!(matches!(r, Err(ReadError::NoPoints { .. })), "{r:?}");
+    let r = read_cloud(&[0xff, 0xfe, 0x00, 0x31], Format::Xyz, &opts);
+    assert!(matches!(r, Err(ReadError::Malformed { .. })), "{r:?}");
+}
+
+#[test]
+fn garbage_never_panics() {
+    // Random-ish bytes behind each signature: every reader must answer with an error.
+    let mut seed = 0x2545_f491_4f6c_dd1du64;
+    let mut noise = |n: usize| -> Vec<u8> {
+        (0..n)
+            .map(|_| {
+                seed ^= seed << 13;
+                seed ^= seed >> 7;
+                seed ^= seed << 17;
+                (seed >> 24) as u8
+            })
+            .collect()
+    };
+    let las = write_las(&utm_points(), true, None);
+    for round in 0..40 {
+        let mut corrupt = las.clone();
+        let at = 240 + round * 97 % (las.len() - 260);
+        let junk = noise(16);
+        corrupt[at..at + 16].copy_from_slice(&junk);
+        let _ = read_cloud(&corrupt, Format::Laz, &ReadOptions::default());
+        for (prefix, format) in [
+            (&b"ply\nformat binary_little_endian 1.0\nelement vertex 9\nproperty float x\nproperty float y\nproperty float z\nend_header\n"[..], Format::Ply),
+            (&b"VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 9\nHEIGHT 1\nPOINTS 9\nDATA binary\n"[..], Format::Pcd),
+        ] {
+            let mut bytes = prefix.to_vec();
+            bytes.extend(noise(round * 3));
+            let _ = read_cloud(&bytes, format, &ReadOptions::default());
+        }
+    }
+}
