@@ -5,7 +5,7 @@
 //! [`ri_status`] codes. The header `include/ri.h` is generated from this file by a
 //! pinned cbindgen (`ffi/cbindgen.toml`); the doc comments here are its documentation.
 //!
-//! ```no_run
+//! ```
 //! use core::ptr;
 //! use ri::*;
 //!
