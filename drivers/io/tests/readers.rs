@@ -114,17 +114,27 @@ fn truncated_las_and_laz_are_errors() {
         for cut in [bytes.len() - 7, bytes.len() / 2, 100] {
             let r = read_cloud(&bytes[..cut], format, &ReadOptions::default());
             assert!(
-                matches!(r, Err(ReadError::Truncated { .. } | ReadError::Malformed { .. })),
+                matches!(
+                    r,
+                    Err(ReadError::Truncated { .. } | ReadError::Malformed { .. })
+                ),
                 "{format} cut at {cut}: {r:?}"
             );
         }
     }
     // An uncompressed cut is reported as truncated, with the numbers.
     let bytes = write_las(&pts, false, None);
-    let err = read_cloud(&bytes[..bytes.len() - 10], Format::Las, &ReadOptions::default())
-        .expect_err("truncated");
+    let err = read_cloud(
+        &bytes[..bytes.len() - 10],
+        Format::Las,
+        &ReadOptions::default(),
+    )
+    .expect_err("truncated");
     let msg = err.to_string();
-    assert!(msg.contains("truncated") && msg.contains("200 points"), "{msg}");
+    assert!(
+        msg.contains("truncated") && msg.contains("200 points"),
+        "{msg}"
+    );
 }
 
 fn pcd_header(data: &str, n: usize, fields: &str, size: &str, ty: &str, count: &str) -> String {
@@ -137,7 +147,14 @@ fn pcd_header(data: &str, n: usize, fields: &str, size: &str, ty: &str, count: &
 #[test]
 fn pcd_ascii_with_f64_fields() {
     let pts = utm_points();
-    let mut text = pcd_header("ascii", pts.len(), "x y z intensity", "8 8 8 4", "F F F F", "1 1 1 1");
+    let mut text = pcd_header(
+        "ascii",
+        pts.len(),
+        "x y z intensity",
+        "8 8 8 4",
+        "F F F F",
+        "1 1 1 1",
+    );
     for p in &pts {
         text.push_str(&format!("{:.3} {:.3} {:.3} 7.5\n", p[0], p[1], p[2]));
     }
@@ -148,8 +165,13 @@ fn pcd_ascii_with_f64_fields() {
 #[test]
 fn pcd_binary_with_f32_and_nan_points() {
     // Organised PCL clouds mark missing returns with NaN; they are skipped and counted.
-    let local: Vec<[f32; 3]> = vec![[1.25, -2.5, 0.125], [f32::NAN, f32::NAN, f32::NAN], [3.0, 4.0, -0.5]];
-    let mut bytes = pcd_header("binary", 3, "x y z rgb", "4 4 4 4", "F F F U", "1 1 1 1").into_bytes();
+    let local: Vec<[f32; 3]> = vec![
+        [1.25, -2.5, 0.125],
+        [f32::NAN, f32::NAN, f32::NAN],
+        [3.0, 4.0, -0.5],
+    ];
+    let mut bytes =
+        pcd_header("binary", 3, "x y z rgb", "4 4 4 4", "F F F U", "1 1 1 1").into_bytes();
     for p in &local {
         for v in p {
             bytes.extend_from_slice(&v.to_le_bytes());
@@ -162,7 +184,11 @@ fn pcd_binary_with_f32_and_nan_points() {
     assert_points(&cloud, &expected, 1e-6);
 
     // Cut inside the last record.
-    let r = read_cloud(&bytes[..bytes.len() - 5], Format::Pcd, &ReadOptions::default());
+    let r = read_cloud(
+        &bytes[..bytes.len() - 5],
+        Format::Pcd,
+        &ReadOptions::default(),
+    );
     assert!(matches!(r, Err(ReadError::Truncated { .. })), "{r:?}");
 }
 
@@ -253,7 +279,10 @@ fn ply_problems_are_errors() {
     // Cut in the vertex list, and cut in the face list.
     for cut in [bytes.len() / 2, bytes.len() - 3] {
         let r = read_cloud(&bytes[..cut], Format::Ply, &opts);
-        assert!(matches!(r, Err(ReadError::Truncated { .. })), "cut {cut}: {r:?}");
+        assert!(
+            matches!(r, Err(ReadError::Truncated { .. })),
+            "cut {cut}: {r:?}"
+        );
     }
     // Ascii with a word in place of a number.
     let text = ply_header("ascii", 1, "float") + "1 2 zzz 4\n3 0 1 2\n";
@@ -264,7 +293,11 @@ fn ply_problems_are_errors() {
     let r = read_cloud(text.as_bytes(), Format::Ply, &opts);
     assert!(matches!(r, Err(ReadError::NoCoordinates { .. })), "{r:?}");
     // A broken header.
-    let r = read_cloud(b"ply\nformat ascii 1.0\nelement vertex x\nend_header\n", Format::Ply, &opts);
+    let r = read_cloud(
+        b"ply\nformat ascii 1.0\nelement vertex x\nend_header\n",
+        Format::Ply,
+        &opts,
+    );
     assert!(matches!(r, Err(ReadError::Malformed { .. })), "{r:?}");
 }
 
@@ -293,7 +326,10 @@ fn xyz_problems_are_errors() {
     let opts = ReadOptions::default();
     let r = read_cloud(b"1 2 3\n4 5\n6 7 8\n", Format::Xyz, &opts);
     let msg = format!("{}", r.as_ref().expect_err("short line"));
-    assert!(matches!(r, Err(ReadError::Malformed { .. })) && msg.contains("line 2"), "{msg}");
+    assert!(
+        matches!(r, Err(ReadError::Malformed { .. })) && msg.contains("line 2"),
+        "{msg}"
+    );
     let r = read_cloud(b"1 2 3\n4 5 abc\n", Format::Xyz, &opts);
     assert!(matches!(r, Err(ReadError::Malformed { .. })), "{r:?}");
     // Cut mid-line at the end of the file.

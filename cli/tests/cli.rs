@@ -1,0 +1,496 @@
+//! The `ri` binary end to end: maps checked against an f64 two-pass reference
+//! computed here, bad inputs, and the demo's terrain ordering.
+
+use std::collections::HashMap;
+use std::io::Cursor;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn ri(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_ri"))
+        .args(args)
+        .output()
+        .expect("run ri")
+}
+
+fn text(b: &[u8]) -> String {
+    String::from_utf8_lossy(b).into_owned()
+}
+
+fn tmp() -> tempfile::TempDir {
+    tempfile::tempdir().expect("temp dir")
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().expect("utf-8 path")
+}
+
+/// Files in `dir` (names only), to prove nothing partial was left.
+fn listing(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .expect("read dir")
+        .map(|e| e.expect("entry").file_name().to_string_lossy().into_owned())
+        .collect();
+    v.sort();
+    v
+}
+
+#[test]
+fn help_on_every_subcommand() {
+    for args in [
+        &["--help"][..],
+        &["demo", "--help"],
+        &["map", "--help"],
+        &["cellsize", "--help"],
+    ] {
+        let out = ri(args);
+        assert!(out.status.success(), "{args:?}");
+        assert!(text(&out.stdout).contains("Usage"), "{args:?}");
+    }
+    let out = ri(&["map"]);
+    assert!(!out.status.success(), "map without a file must fail");
+}
+
+/// A small deterministic generator, independent of the simulator.
+struct Lcg(u64);
+impl Lcg {
+    fn next(&mut self) -> f64 {
+        self.0 = self
+            .0
+            .wrapping_mul(6_364_136_223_846_793_005)
+            .wrapping_add(1_442_695_040_888_963_407);
+        (self.0 >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
+const E0: f64 = 273_400.0;
+const N0: f64 = 5_274_400.0;
+const CELL: f64 = 0.2;
+const H: f64 = 0.09;
+
+/// Points in a 5 × 5 grid of 0.2 m cells at UTM-sized coordinates: each cell gets its
+/// own count (0 to 60) and roughness; a few points fall outside the bounds.
+fn survey_points() -> Vec<[f64; 3]> {
+    let mut rng = Lcg(42);
+    let mut pts = Vec::new();
+    for row in 0..5u32 {
+        for col in 0..5u32 {
+            let n = (col * 13 + row * 7) % 61;
+            let sigma = 0.005 + 0.01 * f64::from(col + row);
+            for _ in 0..n {
+                // Keep clear of cell edges so binning cannot depend on rounding.
+                let x = E0 + (f64::from(col) + 0.05 + 0.9 * rng.next()) * CELL;
+                let y = N0 + (f64::from(row) + 0.05 + 0.9 * rng.next()) * CELL;
+                let z = 812.345 + 0.02 * f64::from(col) + sigma * (rng.next() - 0.5) * 3.4;
+                pts.push([x, y, z]);
+            }
+        }
+    }
+    // Outside the bounds given on the command line.
+    pts.push([E0 - 3.0, N0, 812.0]);
+    pts.push([E0 + 2.5, N0 + 0.5, 812.0]);
+    pts
+}
+
+fn write_las_file(path: &Path, pts: &[[f64; 3]]) {
+    let mut builder = las::Builder::from((1, 2));
+    builder.point_format = las::point::Format::new(0).expect("format 0");
+    builder.transforms = las::Vector {
+        x: las::Transform {
+            scale: 0.0001,
+            offset: E0,
+        },
+        y: las::Transform {
+            scale: 0.0001,
+            offset: N0,
+        },
+        z: las::Transform {
+            scale: 0.0001,
+            offset: 800.0,
+        },
+    };
+    let header = builder.into_header().expect("header");
+    let mut w = las::Writer::new(Cursor::new(Vec::new()), header).expect("writer");
+    for p in pts {
+        w.write_point(las::Point {
+            x: p[0],
+            y: p[1],
+            z: p[2],
+            ..Default::default()
+        })
+        .expect("point");
+    }
+    let bytes = w.into_inner().expect("finish").into_inner();
+    std::fs::write(path, bytes).expect("write las");
+}
+
+/// The reference: f64 two-pass mean and (n − 1) standard deviation per cell, from
+/// the coordinates as LAS stores them (0.1 mm quantisation).
+fn reference(pts: &[[f64; 3]]) -> HashMap<(u32, u32), (usize, f64, f64)> {
+    let mut cells: HashMap<(u32, u32), Vec<f64>> = HashMap::new();
+    for p in pts {
+        let q = |v: f64, off: f64| ((v - off) / 0.0001).round() * 0.0001 + off;
+        let (x, y, z) = (q(p[0], E0), q(p[1], N0), q(p[2], 800.0));
+        let c = ((x - E0) / CELL).floor();
+        let r = ((y - N0) / CELL).floor();
+        if (0.0..5.0).contains(&c) && (0.0..5.0).contains(&r) {
+            cells.entry((c as u32, r as u32)).or_default().push(z);
+        }
+    }
+    cells
+        .into_iter()
+        .map(|(k, zs)| {
+            let n = zs.len() as f64;
+            let mean = zs.iter().sum::<f64>() / n;
+            let var = zs.iter().map(|z| (z - mean).powi(2)).sum::<f64>() / (n - 1.0);
+            (k, (zs.len(), mean, var.sqrt()))
+        })
+        .collect()
+}
+
+fn map_outputs(dir: &Path) -> (PathBuf, PathBuf, PathBuf, PathBuf) {
+    (
+        dir.join("m.png"),
+        dir.join("m.csv"),
+        dir.join("m.tif"),
+        dir.join("m.json"),
+    )
+}
+
+#[test]
+fn map_csv_matches_f64_reference() {
+    let dir = tmp();
+    let input = dir.path().join("survey.las");
+    let pts = survey_points();
+    write_las_file(&input, &pts);
+    let (png, csv, tif, json) = map_outputs(dir.path());
+    let bounds = format!("{E0},{N0},{},{}", E0 + 1.0, N0 + 1.0);
+    let out = ri(&[
+        "map",
+        s(&input),
+        "--cell",
+        "0.2",
+        "--clearance",
+        "0.09",
+        "--bounds",
+        &bounds,
+        "--png",
+        s(&png),
+        "--csv",
+        s(&csv),
+        "--geotiff",
+        s(&tif),
+        "--json",
+        s(&json),
+    ]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+
+    let csv_text = std::fs::read_to_string(&csv).expect("csv");
+    let mut lines = csv_text.lines();
+    assert_eq!(
+        lines.next(),
+        Some("col,row,x_m,y_m,count,mean_m,std_m,ri,state")
+    );
+    let refs = reference(&pts);
+    let mut rows = 0;
+    let mut ri_by_cell = HashMap::new();
+    for line in lines {
+        rows += 1;
+        let f: Vec<&str> = line.split(',').collect();
+        assert_eq!(f.len(), 9, "{line}");
+        let col: u32 = f[0].parse().expect("col");
+        let row: u32 = f[1].parse().expect("row");
+        let x: f64 = f[2].parse().expect("x");
+        let y: f64 = f[3].parse().expect("y");
+        // Cell centres in the survey's own coordinates, to the millimetre.
+        assert!(
+            (x - (E0 + (f64::from(col) + 0.5) * CELL)).abs() < 1e-3,
+            "{line}"
+        );
+        assert!(
+            (y - (N0 + (f64::from(row) + 0.5) * CELL)).abs() < 1e-3,
+            "{line}"
+        );
+        let count: usize = f[4].parse().expect("count");
+        match refs.get(&(col, row)) {
+            None => {
+                assert_eq!(
+                    (count, f[5], f[6], f[7], f[8]),
+                    (0, "", "", "", "empty"),
+                    "{line}"
+                );
+            }
+            Some(&(n, mean, std)) => {
+                assert_eq!(count, n, "{line}");
+                let m: f64 = f[5].parse().expect("mean");
+                // Elevation in the survey's own datum, to the millimetre.
+                assert!((m - mean).abs() < 1e-3, "{line}: mean {mean}");
+                if n >= 2 {
+                    let sd: f64 = f[6].parse().expect("std");
+                    assert!((sd - std).abs() < 2e-5, "{line}: std {std}");
+                }
+                if n >= 30 {
+                    assert_eq!(f[8], "valid", "{line}");
+                    let r: f64 = f[7].parse().expect("ri");
+                    assert!((r - std / H).abs() < 3e-4, "{line}: ri {}", std / H);
+                    ri_by_cell.insert((col, row), r);
+                } else {
+                    assert_eq!((f[7], f[8]), ("", "too_few"), "{line}");
+                }
+            }
+        }
+    }
+    assert_eq!(rows, 25);
+    assert!(ri_by_cell.len() >= 5, "the test data must have valid cells");
+
+    let summary = std::fs::read_to_string(&json).expect("json");
+    assert!(summary.contains("\"out_of_grid\": 2"), "{summary}");
+    assert!(
+        summary.contains(&format!("\"valid_cells\": {}", ri_by_cell.len())),
+        "{summary}"
+    );
+    assert!(std::fs::read(&png)
+        .expect("png")
+        .starts_with(b"\x89PNG\r\n\x1a\n"));
+    check_geotiff(&tif, &ri_by_cell);
+}
+
+fn check_geotiff(path: &Path, ri_by_cell: &HashMap<(u32, u32), f64>) {
+    use tiff::decoder::{Decoder, DecodingResult};
+    use tiff::tags::Tag;
+    let bytes = std::fs::read(path).expect("tif");
+    let mut dec = Decoder::new(Cursor::new(bytes)).expect("decoder");
+    assert_eq!(dec.dimensions().expect("dims"), (5, 5));
+    let scale = dec
+        .get_tag_f64_vec(Tag::ModelPixelScaleTag)
+        .expect("pixel scale");
+    assert_eq!(scale, vec![0.2, 0.2, 0.0]);
+    let tie = dec
+        .get_tag_f64_vec(Tag::ModelTiepointTag)
+        .expect("tiepoint");
+    // Pixel (0, 0) is the north-west corner: min x, max y.
+    assert!(
+        (tie[3] - E0).abs() < 1e-3 && (tie[4] - (N0 + 1.0)).abs() < 1e-3,
+        "{tie:?}"
+    );
+    assert!(dec.get_tag_u16_vec(Tag::GeoKeyDirectoryTag).is_ok());
+    let DecodingResult::F32(data) = dec.read_image().expect("image") else {
+        panic!("expected f32 samples");
+    };
+    assert_eq!(data.len(), 5 * 5 * 3);
+    for img_row in 0..5u32 {
+        for col in 0..5u32 {
+            let row = 4 - img_row;
+            let i = ((img_row * 5 + col) * 3) as usize;
+            let (ri, count, state) = (data[i], data[i + 1], data[i + 2]);
+            match ri_by_cell.get(&(col, row)) {
+                Some(r) => {
+                    assert!((f64::from(ri) - r).abs() < 1e-5 && state == 2.0 && count >= 30.0);
+                }
+                None => assert!(ri.is_nan() && state < 2.0, "cell {col},{row}: {ri} {state}"),
+            }
+        }
+    }
+}
+
+#[test]
+fn bad_inputs_fail_cleanly_and_leave_no_output() {
+    let dir = tmp();
+    let (png, csv, tif, json) = map_outputs(dir.path());
+    let outs = [
+        "--png",
+        s(&png),
+        "--csv",
+        s(&csv),
+        "--geotiff",
+        s(&tif),
+        "--json",
+        s(&json),
+    ];
+
+    // A PLY cut off in its binary body.
+    let mut ply = b"ply\nformat binary_little_endian 1.0\nelement vertex 100\nproperty float x\n\
+property float y\nproperty float z\nend_header\n"
+        .to_vec();
+    ply.extend(std::iter::repeat_n(0u8, 12 * 40));
+    let bad_ply = dir.path().join("cut.ply");
+    std::fs::write(&bad_ply, &ply).expect("write");
+    // A PCD with letters in its data.
+    let bad_pcd = dir.path().join("words.pcd");
+    std::fs::write(
+        &bad_pcd,
+        "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 2\nHEIGHT 1\n\
+         VIEWPOINT 0 0 0 1 0 0 0\nPOINTS 2\nDATA ascii\n1 2 3\nfour five six\n",
+    )
+    .expect("write");
+    // A LAS file cut in its point records.
+    let las_path = dir.path().join("cut.las");
+    write_las_file(&las_path, &survey_points());
+    let las_bytes = std::fs::read(&las_path).expect("read");
+    std::fs::write(&las_path, &las_bytes[..las_bytes.len() - 100]).expect("write");
+    // A text file with a short line.
+    let bad_xyz = dir.path().join("short.xyz");
+    std::fs::write(&bad_xyz, "1 2 3\n4 5\n").expect("write");
+
+    let before = listing(dir.path());
+    for (input, says) in [
+        (&bad_ply, "truncated"),
+        (&bad_pcd, "malformed"),
+        (&las_path, "truncated"),
+        (&bad_xyz, "line 2"),
+    ] {
+        let mut args = vec!["map", s(input)];
+        args.extend_from_slice(&outs);
+        let out = ri(&args);
+        let err = text(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{input:?}: {err}");
+        assert!(
+            err.contains(s(input)) && err.contains(says),
+            "{input:?}: {err}"
+        );
+        assert!(!err.contains("panicked"), "{err}");
+        assert_eq!(
+            listing(dir.path()),
+            before,
+            "no output or temp file may remain"
+        );
+    }
+
+    let out = ri(&["map", s(&dir.path().join("missing.las")), "--csv", s(&csv)]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(
+        text(&out.stderr).contains("cannot read"),
+        "{}",
+        text(&out.stderr)
+    );
+
+    let out = ri(&["map", s(&bad_xyz), "--cell", "-1"]);
+    assert!(!out.status.success());
+    let out = ri(&["map", s(&bad_xyz), "--csv", "/no/such/folder/m.csv"]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(
+        text(&out.stderr).contains("does not exist"),
+        "{}",
+        text(&out.stderr)
+    );
+}
+
+#[test]
+fn up_axis_and_formats_through_the_cli() {
+    // The same small y-up cloud as PCD binary: the elevation is y.
+    let dir = tmp();
+    let mut pcd =
+        b"VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 40\nHEIGHT 1\n\
+VIEWPOINT 0 0 0 1 0 0 0\nPOINTS 40\nDATA binary\n"
+            .to_vec();
+    let mut elevations = Vec::new();
+    for i in 0..40 {
+        let e = if i % 2 == 0 { 0.01f32 } else { -0.01 };
+        elevations.push(f64::from(e));
+        for v in [0.05 + 0.002 * i as f32, e, 0.1f32] {
+            pcd.extend_from_slice(&v.to_le_bytes());
+        }
+    }
+    let input = dir.path().join("yup.pcd");
+    std::fs::write(&input, &pcd).expect("write");
+    let csv = dir.path().join("yup.csv");
+    let out = ri(&[
+        "map",
+        s(&input),
+        "--up-axis",
+        "y",
+        "--bounds",
+        "0,0,0.2,0.2",
+        "--csv",
+        s(&csv),
+    ]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let table = std::fs::read_to_string(&csv).expect("csv");
+    let cell = table.lines().nth(1).expect("one cell");
+    let f: Vec<&str> = cell.split(',').collect();
+    let n = elevations.len() as f64;
+    let std = (elevations.iter().map(|e| e * e).sum::<f64>() / (n - 1.0)).sqrt();
+    assert_eq!(f[4], "40");
+    assert!(
+        (f[7].parse::<f64>().expect("ri") - std / H).abs() < 1e-4,
+        "{cell}"
+    );
+}
+
+/// Mean RI per terrain from the demo's table.
+fn demo_means(stdout: &str) -> HashMap<String, f64> {
+    stdout
+        .lines()
+        .filter_map(|l| {
+            let f: Vec<&str> = l.split_whitespace().collect();
+            match f.first() {
+                Some(&("pavement" | "gravel" | "grass" | "roots")) => {
+                    Some((f[0].to_owned(), f.get(4)?.parse().ok()?))
+                }
+                _ => None,
+            }
+        })
+        .collect()
+}
+
+#[test]
+fn demo_writes_maps_and_orders_terrains() {
+    let dir = tmp();
+    let out_dir = dir.path().join("demo-out");
+    let out = ri(&["demo", "--out", s(&out_dir), "--duration", "2"]);
+    let stdout = text(&out.stdout);
+    assert!(out.status.success(), "{}\n{stdout}", text(&out.stderr));
+    for name in ["pavement", "gravel", "grass", "roots", "demo"] {
+        let p = out_dir.join(format!("{name}.png"));
+        let bytes = std::fs::read(&p).unwrap_or_else(|e| panic!("{p:?}: {e}"));
+        assert!(bytes.starts_with(b"\x89PNG\r\n\x1a\n"), "{p:?}");
+    }
+    let means = demo_means(&stdout);
+    assert_eq!(means.len(), 4, "{stdout}");
+    let (pave, gravel, grass, roots) = (
+        means["pavement"],
+        means["gravel"],
+        means["grass"],
+        means["roots"],
+    );
+    // Roots roughest; pavement and gravel the smoothest two.
+    assert!(roots > grass && roots > gravel && roots > pave, "{stdout}");
+    assert!(grass > pave.max(gravel), "{stdout}");
+    assert!(stdout.contains("proc/drive"), "{stdout}");
+}
+
+#[test]
+fn cellsize_sim_finds_range_growing_with_cell_size() {
+    let dir = tmp();
+    let png = dir.path().join("cs.png");
+    let out = ri(&[
+        "cellsize",
+        "--sim",
+        "pavement",
+        "--frames",
+        "3",
+        "--png",
+        s(&png),
+    ]);
+    let stdout = text(&out.stdout);
+    assert!(out.status.success(), "{}\n{stdout}", text(&out.stderr));
+    let ranges: Vec<f64> = stdout
+        .lines()
+        .filter_map(|l| {
+            let f: Vec<&str> = l.split_whitespace().collect();
+            if f.len() == 5 && f[0].parse::<f64>().is_ok() {
+                f[3].parse().ok()
+            } else {
+                None
+            }
+        })
+        .collect();
+    assert_eq!(ranges.len(), 5, "{stdout}");
+    // Small cells run out of points first (the paper's trade-off).
+    assert!(ranges[0] < ranges[2] && ranges[2] <= ranges[4], "{stdout}");
+    assert!(stdout.contains("recommended:"), "{stdout}");
+    assert!(std::fs::read(&png).expect("png").starts_with(b"\x89PNG"));
+
+    let out = ri(&["cellsize"]);
+    assert!(!out.status.success(), "a source is required");
+}
