@@ -38,11 +38,16 @@ pub fn write_all_atomic(files: &[(PathBuf, Vec<u8>)]) -> Result<(), CliError> {
             path: path.clone(),
             detail: e.to_string(),
         };
-        let mut tmp = tempfile::Builder::new()
-            .prefix(".ri-")
-            .suffix(".part")
-            .tempfile_in(parent_dir(path))
-            .map_err(err)?;
+        let mut builder = tempfile::Builder::new();
+        builder.prefix(".ri-").suffix(".part");
+        // Temp files default to owner-only (0600); an output should get the usual
+        // mode, 0666 less the umask, as if written directly.
+        #[cfg(unix)]
+        {
+            use std::os::unix::fs::PermissionsExt;
+            builder.permissions(std::fs::Permissions::from_mode(0o666));
+        }
+        let mut tmp = builder.tempfile_in(parent_dir(path)).map_err(err)?;
         tmp.write_all(bytes).map_err(err)?;
         tmp.flush().map_err(err)?;
         staged.push((path, tmp));
