@@ -6,9 +6,9 @@
 #   PREFIX/lib/pkgconfig/ri.pc                                   (pkg-config ri)
 # Build first: cargo build -p ri-ffi --release (or `make install-ffi PREFIX=...`).
 set -euo pipefail
+PREFIX=$(realpath -m "${1:?usage: ffi/install.sh PREFIX [BUILD_LIB_DIR]}")
+BUILT=$(realpath -m "${2:-${CARGO_TARGET_DIR:-target}/release}")
 cd "$(dirname "$0")/.."
-PREFIX=${1:?usage: ffi/install.sh PREFIX [BUILD_LIB_DIR]}
-BUILT=${2:-${CARGO_TARGET_DIR:-target}/release}
 VERSION=$(sed -n 's/^version = "\(.*\)"/\1/p' Cargo.toml | head -1)
 test -n "$VERSION"
 for f in "$BUILT/libri.a" "$BUILT/libri.so"; do

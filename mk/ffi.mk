@@ -4,6 +4,7 @@
 #   make ffi-header     regenerate include/ri.h with the pinned cbindgen
 #   make install-ffi PREFIX=/usr/local
 #                       install lib, headers, lib/cmake/ri/riConfig.cmake, lib/pkgconfig/ri.pc
+#   make bench-ffi      ingest throughput from C vs a plain C loop
 #   make test-ffi       header drift, Rust unit tests, C99 + C++17 under ASan/UBSan,
 #                       valgrind, CMake + pkg-config consumers, bare-metal no_std build
 
@@ -44,3 +45,11 @@ install-ffi: ffi-lib
 
 test-ffi: setup-ffi
 	bash tests/c/run.sh
+
+.PHONY: bench-ffi
+# ri_grid_ingest from C on SR4000-sized frames, three layouts, against a plain C loop.
+bench-ffi: ffi-lib
+	@mkdir -p $(FFI_CARGO_TARGET_DIR)/ffi-bench
+	gcc -std=c99 -O2 -Wall -Wextra -Werror -pedantic -Iinclude tests/c/bench_ri.c \
+	  $(FFI_CARGO_TARGET_DIR)/release/libri.a -lpthread -ldl -lm -o $(FFI_CARGO_TARGET_DIR)/ffi-bench/bench_ri
+	$(FFI_CARGO_TARGET_DIR)/ffi-bench/bench_ri 1000

@@ -61,6 +61,18 @@ g++ $STRICT_CXX $SAN -g -O1 -DRI_EXPECTED_VERSION="\"$VERSION\"" $INC \
   tests/cpp/test_ri.cpp "$LIB/libri.a" $SYSLIBS -o "$BUILD/test_ri_cpp"
 "$BUILD/test_ri_cpp"
 
+step "C++17 without exceptions (-fno-exceptions -fno-rtti): the std::error_code API"
+g++ $STRICT_CXX $SAN -fno-exceptions -fno-rtti -g -O1 $INC \
+  tests/cpp/no_exceptions.cpp "$LIB/libri.a" $SYSLIBS -o "$BUILD/test_ri_noexcept"
+"$BUILD/test_ri_noexcept"
+
+step "RI_NO_HEAP hides ri_grid_new / ri_grid_free (a compile error, not a link error)"
+if gcc $STRICT_C -fsyntax-only $INC tests/c/no_heap.c 2>"$BUILD/no_heap.log"; then
+  echo "no-heap: 0 passed, 1 failed (tests/c/no_heap.c compiled)"; exit 1
+fi
+grep -q "ri_grid_new" "$BUILD/no_heap.log"
+echo "no-heap: 1 passed, 0 failed"
+
 step "C99 test under valgrind memcheck (no sanitizers)"
 gcc $STRICT_C -g -O1 -DRI_EXPECTED_VERSION="\"$VERSION\"" $INC \
   tests/c/test_ri.c "$LIB/libri.a" $SYSLIBS -o "$BUILD/test_ri_plain"

@@ -57,9 +57,9 @@ static void record_sleep(void *user, unsigned ms) {
 
 static ri_sr4000_config sim_config(sleep_log *log) {
     ri_sr4000_config c = ri_sr4000_config_default();
-    /* The simulator's default mount: 0.9 m up, 25 degrees down. */
+    /* The simulator's default mount: 0.9 m up, 30 degrees down. */
     c.mount_height_m = 0.9f;
-    c.pitch_rad = 25.0f * PI_F / 180.0f;
+    c.pitch_rad = 30.0f * PI_F / 180.0f;
     c.sleep = record_sleep;
     c.sleep_user = log;
     return c;
@@ -170,7 +170,7 @@ static void test_extrinsics(void) {
     ri_sr4000 *dev = NULL;
     float m[16], truth[16];
     int i;
-    const float p = 25.0f * PI_F / 180.0f;
+    const float p = 30.0f * PI_F / 180.0f;
     memset(&log, 0, sizeof log);
     c = sim_config(&log);
     c.mount_x_m = 0.4f;
@@ -183,7 +183,7 @@ static void test_extrinsics(void) {
     /* The simulator's mount (written independently, in Rust). */
     CHECK(RiSim_GetExtrinsics(ri_sr4000_camera(dev), truth) == 0);
     for (i = 0; i < 16; i++) CHECK(fabsf(m[i] - truth[i]) < 1e-6f);
-    /* By hand: the optical axis (camera z) points forward and 25 degrees down; camera
+    /* By hand: the optical axis (camera z) points forward and 30 degrees down; camera
      * x (left) is vehicle y; camera y (up) leans forward. Column j = camera axis j. */
     CHECK(fabsf(m[2] - cosf(p)) < 1e-6f && fabsf(m[6]) < 1e-6f && fabsf(m[10] + sinf(p)) < 1e-6f);
     CHECK(fabsf(m[0]) < 1e-6f && fabsf(m[4] - 1.0f) < 1e-6f && fabsf(m[8]) < 1e-6f);
