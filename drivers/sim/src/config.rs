@@ -77,7 +77,7 @@ pub struct SimConfig {
 }
 
 impl SimConfig {
-    /// The reference drive: pavement, 1.5 m/s, 50 fps, camera 0.9 m up and pitched 25°
+    /// The reference drive: pavement, 1.5 m/s, 50 fps, camera 0.9 m up and pitched 30°
     /// down, 30 MHz, the driver's default acquire mode, no faults.
     pub const DEFAULT: SimConfig = SimConfig {
         terrain: TerrainKind::Pavement,
@@ -85,7 +85,7 @@ impl SimConfig {
         speed_mps: 1.5,
         frame_rate_hz: 50.0,
         mount_height_m: 0.9,
-        pitch_rad: 25.0 * core::f32::consts::PI / 180.0,
+        pitch_rad: 30.0 * core::f32::consts::PI / 180.0,
         mount_x_m: 0.0,
         mount_y_m: 0.0,
         start_x_m: 0.0,

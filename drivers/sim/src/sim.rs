@@ -8,7 +8,7 @@ use crate::camera::{
 };
 use crate::config::{ConfigError, SimConfig};
 use crate::rng::SimRng;
-use crate::terrain::{SurfaceCache, Terrain};
+use crate::terrain::{SurfaceCache, Terrain, TerrainKind};
 
 type Vec3 = [f32; 3];
 type Mat3 = [[f32; 3]; 3];
@@ -450,8 +450,13 @@ impl Sr4000Sim {
                     let depth = self.terrain.canopy_m(hit[0], hit[1]);
                     let t = t_hit + self.terrain.penetration_m(&mut self.noise, depth, dir[2]);
                     let p = add(origin, scale(dir, t));
-                    let n = surface_normal(&self.terrain, p[0], p[1]);
-                    let cos_inc = -dot(n, dir);
+                    let cos_inc = if self.terrain.kind() == TerrainKind::Grass {
+                        // The light meets blades of every orientation, not the canopy's
+                        // envelope.
+                        self.noise.uniform_in(0.3, 1.0)
+                    } else {
+                        -dot(surface_normal(&self.terrain, p[0], p[1]), dir)
+                    };
                     let refl = self.terrain.reflectivity(p[0], p[1]);
                     (
                         t,
@@ -578,11 +583,11 @@ fn cast_ray(terrain: &Terrain, cache: &mut SurfaceCache, origin: Vec3, dir: Vec3
 }
 
 fn surface_normal(terrain: &Terrain, x: f32, y: f32) -> Vec3 {
-    const EPS_M: f32 = 0.004;
-    let dzdx = (terrain.surface_height_m(x + EPS_M, y) - terrain.surface_height_m(x - EPS_M, y))
-        / (2.0 * EPS_M);
-    let dzdy = (terrain.surface_height_m(x, y + EPS_M) - terrain.surface_height_m(x, y - EPS_M))
-        / (2.0 * EPS_M);
+    let eps_m = 0.004;
+    let dzdx = (terrain.surface_height_m(x + eps_m, y) - terrain.surface_height_m(x - eps_m, y))
+        / (2.0 * eps_m);
+    let dzdy = (terrain.surface_height_m(x, y + eps_m) - terrain.surface_height_m(x, y - eps_m))
+        / (2.0 * eps_m);
     let n = [-dzdx, -dzdy, 1.0];
     let len = dot(n, n).sqrt();
     scale(n, 1.0 / len)

@@ -21,7 +21,7 @@ pub enum TerrainKind {
     /// Lawn: the camera sees the blade tops (6–10 cm above the soil) and, between blades,
     /// a random depth into the canopy; so grass reads rougher than the soil beneath it.
     Grass,
-    /// Forest floor crossed by tree roots 7–20 cm high.
+    /// Forest floor crossed by tree roots 8–24 cm high.
     Roots,
     /// A smooth sigmoid step `0.15 / (1 + exp(-8.5 (x - 3)))` m (the design's worked example).
     SigmoidStep,
@@ -102,8 +102,8 @@ const CANOPY_PENETRATION_M: f32 = 0.04;
 // holds every root that can touch a point).
 const ROOT_CELL_M: f32 = 0.25;
 const ROOT_HALF_LEN_M: f32 = 0.17;
-const ROOT_MIN_H_M: f32 = 0.07;
-const ROOT_MAX_H_M: f32 = 0.20;
+const ROOT_MIN_H_M: f32 = 0.08;
+const ROOT_MAX_H_M: f32 = 0.24;
 const ROOT_MIN_W_M: f32 = 0.04;
 const ROOT_MAX_W_M: f32 = 0.08;
 

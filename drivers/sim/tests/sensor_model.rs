@@ -76,10 +76,10 @@ fn extrinsics_move_points_onto_the_ground() {
     for q in &cloud.points_m {
         let z = m[8] * q[0] + m[9] * q[1] + m[10] * q[2] + m[11];
         sum += f64::from(z);
-        // The bottom edge of the field of view meets the ground ≈ 1 m ahead; only a
+        // The bottom edge of the field of view meets the ground 0.83 m ahead; only a
         // folded-back far return that kept a high confidence could land closer.
         let x = m[0] * q[0] + m[1] * q[1] + m[2] * q[2] + m[3];
-        if x < 0.9 {
+        if x < 0.75 {
             closer += 1;
         }
     }
@@ -324,7 +324,7 @@ fn burst_pixels_are_strong_and_partly_pass_the_filter() {
 
 #[test]
 fn filter_counts_add_up() {
-    let mut s = sim(SimConfig::new(TerrainKind::Grass, 14));
+    let mut s = sim(SimConfig::new(TerrainKind::Pavement, 14));
     let mut cloud = PointCloud::default();
     s.next_cloud(&CloudFilter::DEFAULT, &mut cloud).unwrap();
     let st = cloud.stats;

@@ -8,7 +8,7 @@
  * call them (they do not exist there).
  *
  * How a simulated camera is configured, in increasing precedence:
- *   1. ri-sim's defaults (pavement, seed 1, 1.5 m/s, 50 fps, 0.9 m, 25 deg down);
+ *   1. ri-sim's defaults (pavement, seed 1, 1.5 m/s, 50 fps, 0.9 m, 30 deg down);
  *   2. environment variables read when a camera is first opened:
  *      RI_SIM_TERRAIN (pavement|gravel|grass|roots|step|ramp), RI_SIM_SEED,
  *      RI_SIM_FAULTS and RI_SIM_CONFIG (both key=value lists, see below);
