@@ -31,13 +31,22 @@ pub struct SimDrive {
 
 #[wasm_bindgen]
 impl SimDrive {
-    /// The reference drive (1.5 m/s, 50 fps, camera 0.9 m up, 25° down) over
-    /// `terrain` (one of `SimDrive.terrains()`).
+    /// The reference drive (1.5 m/s, camera 0.9 m up, 25° down) over `terrain` (one
+    /// of `SimDrive.terrains()`), at `frameRateHz` frames per second (default 50, the
+    /// SR4000's; a map over a few metres needs only a few frames, and each frame costs
+    /// a full ray-march of the terrain).
     #[wasm_bindgen(constructor)]
-    pub fn new(terrain: &str, seed: u32) -> Result<SimDrive, JsError> {
+    pub fn new(
+        terrain: &str,
+        seed: u32,
+        #[wasm_bindgen(js_name = frameRateHz)] frame_rate_hz: Option<f32>,
+    ) -> Result<SimDrive, JsError> {
         let kind: TerrainKind = terrain.parse().map_err(|e| JsError::new(&format!("{e}")))?;
-        let sim = Sr4000Sim::new(SimConfig::new(kind, u64::from(seed)))
-            .map_err(|e| JsError::new(&format!("{e}")))?;
+        let mut config = SimConfig::new(kind, u64::from(seed));
+        if let Some(hz) = frame_rate_hz {
+            config.frame_rate_hz = hz;
+        }
+        let sim = Sr4000Sim::new(config).map_err(|e| JsError::new(&format!("{e}")))?;
         Ok(SimDrive {
             sim,
             cloud: PointCloud::default(),
