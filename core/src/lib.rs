@@ -47,7 +47,8 @@
 //!
 //! ## Map
 //!
-//! * [`Welford`] — the per-cell accumulator; [`Accumulator`] lets a grid hold others.
+//! * [`Welford`] — the per-cell accumulator; [`Accumulator`] lets a grid hold others,
+//!   such as [`PlaneFit`] (roughness about the local slope, and the slope itself).
 //! * [`Config`] — cell size, clearance, min points; [`Config::PAPER`].
 //! * [`GridGeometry`] — where cells are; [`Extrinsics`], [`Pose`] — frames.
 //! * [`Grid`] with [`RiGrid`] (owned, fixed size) and [`GridView`] (caller's memory).
@@ -66,6 +67,7 @@ pub mod frames;
 pub mod geometry;
 pub mod grid;
 pub mod ingest;
+pub mod plane;
 pub mod stats;
 pub mod welford;
 
@@ -77,6 +79,7 @@ pub use grid::{
     CellStorage, Grid, GridSummary, GridView, ReadoutError, RiGrid, RoughCell, ELEVATION_LIMIT_M,
 };
 pub use ingest::{IngestError, IngestStats};
+pub use plane::PlaneFit;
 pub use welford::{Accumulator, Welford};
 
 /// Re-export of `glam`, so callers can build transforms without pinning it themselves.

@@ -10,7 +10,7 @@
 use core::panic::PanicInfo;
 use core::ptr::{read_volatile, write_volatile};
 
-use ri_core::{Config, Extrinsics, GridView, Pose, RiGrid, Welford};
+use ri_core::{Config, Extrinsics, GridView, PlaneFit, Pose, RiGrid, Welford};
 
 extern "C" {
     /// Deliberately undefined.
@@ -32,6 +32,10 @@ static mut GRID: RiGrid<8, 8> = match RiGrid::new(Config::PAPER, [0.0, -0.8]) {
     Ok(g) => g,
     Err(_) => panic!("invalid static grid"),
 };
+static mut PLANE_GRID: RiGrid<4, 4, PlaneFit> = match RiGrid::new(Config::PAPER, [0.0, 0.0]) {
+    Ok(g) => g,
+    Err(_) => panic!("invalid static grid"),
+};
 
 /// Values the optimiser must treat as unknown.
 fn f(i: usize) -> f32 {
@@ -47,7 +51,7 @@ fn sink(v: f32) {
     unsafe { write_volatile(core::ptr::addr_of_mut!(SINK), v) }
 }
 
-fn exercise<S: ri_core::CellStorage<Cell = Welford>>(grid: &mut ri_core::Grid<S>) {
+fn exercise<S: ri_core::CellStorage>(grid: &mut ri_core::Grid<S>) {
     let config = Config {
         cell_size_m: f(0),
         clearance_m: f(1),
@@ -119,6 +123,11 @@ pub extern "C" fn _start() -> ! {
     // SAFETY: single-threaded program; exclusive borrows of statics, one at a time.
     let grid = unsafe { &mut *core::ptr::addr_of_mut!(GRID) };
     exercise(grid);
+    let plane = unsafe { &mut *core::ptr::addr_of_mut!(PLANE_GRID) };
+    exercise(plane);
+    if let Some(slope) = plane.accumulator(u(4), u(5)).and_then(|a| a.slope_rad()) {
+        sink(slope);
+    }
     let cells: &mut [Welford] = unsafe { &mut *core::ptr::addr_of_mut!(CELLS) };
     if let Ok(mut view) = GridView::with_storage(cells, u(2), u(3), Config::PAPER, [f(30), f(31)]) {
         exercise(&mut view);
