@@ -95,7 +95,8 @@ impl PlaneFit {
         );
         let det = sxx * syy - sxy * sxy;
         // Relative to the spread of x and y: below this the footprint is a line.
-        if !(det > 1e-9 * sxx * syy) || !(sxx > 0.0 && syy > 0.0) {
+        let determined = sxx > 0.0 && syy > 0.0 && det > 1e-9 * sxx * syy;
+        if !determined {
             return None;
         }
         let b = (syy * sxz - sxy * syz) / det;
