@@ -12,6 +12,9 @@ WASM_CARGO_TARGET_DIR := $(or $(CARGO_TARGET_DIR),target)
 WASM_RELEASE_DIR := $(WASM_CARGO_TARGET_DIR)/$(WASM_TARGET)/release
 WASM_OUT := $(WASM_CARGO_TARGET_DIR)/ri-wasm
 WASM_PORT ?= 8000
+# What a browser downloads carries no function-name section (26 KB of the library's
+# 135 KB); the nodejs packages keep it for readable stack traces in test failures.
+WASM_BINDGEN_WEB := wasm-bindgen --target web --remove-name-section --remove-producers-section
 
 SETUP_TARGETS += setup-wasm
 TEST_TARGETS += test-wasm
@@ -36,14 +39,14 @@ wasm-build:
 	$(CARGO) build -p ri-wasm --target $(WASM_TARGET) --release --locked
 	@rm -rf $(WASM_OUT)/node $(WASM_OUT)/web $(WASM_OUT)/node-page $(WASM_OUT)/www
 	wasm-bindgen --target nodejs --out-dir $(WASM_OUT)/node $(WASM_RELEASE_DIR)/ri_wasm.wasm
-	wasm-bindgen --target web --out-dir $(WASM_OUT)/web $(WASM_RELEASE_DIR)/ri_wasm.wasm
+	$(WASM_BINDGEN_WEB) --out-dir $(WASM_OUT)/web $(WASM_RELEASE_DIR)/ri_wasm.wasm
 	@lib=$$(stat -c %s $(WASM_OUT)/web/ri_wasm_bg.wasm); gz=$$(gzip -9c $(WASM_OUT)/web/ri_wasm_bg.wasm | wc -c); \
 	  echo "ri-wasm: library .wasm (release, after wasm-bindgen) = $$lib bytes, $$gz gzipped"
 	$(CARGO) build -p ri-wasm --target $(WASM_TARGET) --release --locked --features page
 	wasm-bindgen --target nodejs --out-dir $(WASM_OUT)/node-page $(WASM_RELEASE_DIR)/ri_wasm.wasm
 	@mkdir -p $(WASM_OUT)/www
 	@cp -r wasm/www/. $(WASM_OUT)/www/
-	wasm-bindgen --target web --out-dir $(WASM_OUT)/www/pkg $(WASM_RELEASE_DIR)/ri_wasm.wasm
+	$(WASM_BINDGEN_WEB) --out-dir $(WASM_OUT)/www/pkg $(WASM_RELEASE_DIR)/ri_wasm.wasm
 	@page=$$(stat -c %s $(WASM_OUT)/www/pkg/ri_wasm_bg.wasm); gz=$$(gzip -9c $(WASM_OUT)/www/pkg/ri_wasm_bg.wasm | wc -c); \
 	  echo "ri-wasm: page .wasm with ri-sim + ri-io (release, after wasm-bindgen) = $$page bytes, $$gz gzipped"
 
