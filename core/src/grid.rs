@@ -111,7 +111,8 @@ impl fmt::Display for ReadoutError {
 impl core::error::Error for ReadoutError {}
 
 /// One entry of [`Grid::roughest`].
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[repr(C)]
 pub struct RoughCell {
     /// Column (map x).
     pub col: u32,
@@ -464,26 +465,48 @@ impl<S: CellStorage> Grid<S> {
         Ok((factor * f64::from(std_m) / f64::from(self.config.clearance_m)) as f32)
     }
 
-    /// The `K` roughest valid cells, roughest first (ties: lower index first).
-    pub fn roughest<const K: usize>(&self) -> heapless::Vec<RoughCell, K> {
-        let mut top: heapless::Vec<RoughCell, K> = heapless::Vec::new();
+    /// The roughest valid cells into `out`, roughest first (ties: lower row-major
+    /// index first); as many as `out` holds or the grid has valid cells. Returns the
+    /// number written. For a speed planner: "what is the worst ground ahead".
+    pub fn roughest_into(&self, out: &mut [RoughCell]) -> usize {
+        let mut len = 0;
         let cells = (0..self.geometry.rows())
             .flat_map(|row| (0..self.geometry.cols()).map(move |col| (col, row)));
         for (col, row) in cells {
             let Some(CellState::Valid { ri, n, .. }) = self.cell(col, row) else {
                 continue;
             };
-            let entry = RoughCell { col, row, ri, n };
-            let at = top.iter().position(|c| c.ri < ri).unwrap_or(top.len());
-            if at >= K {
+            let Some(filled) = out.get_mut(..len) else {
+                break;
+            };
+            let at = filled.iter().position(|c| c.ri < ri).unwrap_or(len);
+            if at >= out.len() {
                 continue;
             }
-            if top.is_full() {
-                top.pop();
+            // Shift the tail down one place (dropping the last if full), then insert.
+            // Written with `get` (not `rotate_right`) so no bounds panic is linked in.
+            len = (len + 1).min(out.len());
+            for i in (at + 1..len).rev() {
+                if let Some(prev) = out.get(i - 1).copied() {
+                    if let Some(slot) = out.get_mut(i) {
+                        *slot = prev;
+                    }
+                }
             }
-            // Room was made above, so this cannot fail.
-            let _ = top.insert(at, entry);
+            if let Some(slot) = out.get_mut(at) {
+                *slot = RoughCell { col, row, ri, n };
+            }
         }
+        len
+    }
+
+    /// The `K` roughest valid cells, roughest first (see [`Grid::roughest_into`]).
+    pub fn roughest<const K: usize>(&self) -> heapless::Vec<RoughCell, K> {
+        let mut buf = [RoughCell::default(); K];
+        let len = self.roughest_into(&mut buf);
+        let mut top = heapless::Vec::new();
+        // Cannot fail: `len` ≤ K.
+        let _ = top.extend_from_slice(buf.get(..len).unwrap_or(&[]));
         top
     }
 

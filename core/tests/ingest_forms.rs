@@ -219,3 +219,36 @@ fn scrolled_cells_hold_exactly_the_points_of_their_footprint() {
         g.ingest_points(pts.iter().copied());
     }
 }
+
+#[test]
+fn roughest_cells_come_out_sorted_like_a_full_sort() {
+    let pts = cloud(6, 20_000);
+    let mut g = grid();
+    // Roughness that varies by cell: scale z by the cell's x.
+    g.ingest_points(
+        pts.iter()
+            .map(|p| [p[0], p[1], p[2] * (1.0 + 3.0 * p[0].abs() + p[1])]),
+    );
+    let mut all: Vec<(f32, usize, u32, u32)> = Vec::new();
+    for row in 0..10 {
+        for col in 0..10 {
+            if let Some(ri) = g.cell(col, row).and_then(|s| s.ri()) {
+                all.push((ri, (row * 10 + col) as usize, col, row));
+            }
+        }
+    }
+    // Independent reference: a full stable sort, roughest first, ties by index.
+    all.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
+    assert!(all.len() > 20);
+    for k in [0usize, 1, 5, 20, all.len(), all.len() + 7] {
+        let mut out = vec![ri_core::RoughCell::default(); k];
+        let written = g.roughest_into(&mut out);
+        assert_eq!(written, k.min(all.len()));
+        for (got, want) in out.iter().zip(&all).take(written) {
+            assert_eq!((got.ri, got.col, got.row), (want.0, want.2, want.3));
+        }
+    }
+    let top = g.roughest::<3>();
+    assert_eq!(top.len(), 3);
+    assert_eq!((top[0].col, top[0].row), (all[0].2, all[0].3));
+}
