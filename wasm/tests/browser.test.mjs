@@ -263,6 +263,33 @@ test("a PLY file: heatmap, hover values and legend match an independent referenc
   await page.screenshot({ path: join(outDir, "page.png"), fullPage: true });
 });
 
+test("dropping an XYZ file on the map reads it with the same readers", async () => {
+  const n = await rendersNow();
+  await page.evaluate(() => {
+    // 3 × 1 cells of 0.2 m, 35 points each, elevations ±1 cm: RI = 0.01·sqrt(35/34)/h.
+    // An anchor point at x = 0.02 starts the grid there; the others stay 0.02 m clear
+    // of every cell edge.
+    const lines = ["x y z", "0.020 0.050 0"];
+    for (let c = 0; c < 3; c++) {
+      for (let k = 0; k < 35; k++) {
+        lines.push(`${(0.04 + 0.2 * c + 0.004 * k).toFixed(3)} ${(0.05 + 0.001 * k).toFixed(3)} ${k % 2 ? 0.01 : -0.01}`);
+      }
+    }
+    const dt = new DataTransfer();
+    dt.items.add(new File([lines.join("\n")], "dropped.xyz", { type: "text/plain" }));
+    const wrap = document.getElementById("map-wrap");
+    wrap.dispatchEvent(new DragEvent("dragover", { dataTransfer: dt, bubbles: true, cancelable: true }));
+    wrap.dispatchEvent(new DragEvent("drop", { dataTransfer: dt, bubbles: true, cancelable: true }));
+  });
+  await waitRender(n);
+  assert.match(await text("#source"), /^dropped\.xyz: XYZ, 106 points/);
+  const s = await hover(1, 0);
+  const h = await page.evaluate(() => window.riDemo.grid.clearance);
+  const want = (0.01 * Math.sqrt(35 / 34)) / h;
+  assert.ok(Math.abs(num(/RI ([\d.]+) ·/, s) - want) <= 0.0006, `${s} vs ${want}`);
+  assert.equal(num(/ n (\d+) /, s), 35);
+});
+
 test("the console stayed clean", () => {
   assert.deepEqual(consoleErrors, []);
 });
