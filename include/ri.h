@@ -298,6 +298,28 @@ typedef struct ri_geometry {
     float origin_m[2];
 } ri_geometry;
 
+/**
+ * One entry of `ri_grid_roughest`: a valid cell and its RI.
+ */
+typedef struct ri_rough_cell {
+    /**
+     * Column (map x).
+     */
+    uint32_t col;
+    /**
+     * Row (map y).
+     */
+    uint32_t row;
+    /**
+     * Roughness index.
+     */
+    float ri;
+    /**
+     * Points in the cell.
+     */
+    uint32_t n;
+} ri_rough_cell;
+
 #ifdef __cplusplus
 extern "C" {
 #endif // __cplusplus
@@ -677,6 +699,23 @@ ri_status ri_grid_follow(struct ri_grid *grid,
  * storages must not overlap. `out_overflowed` must be NULL or writable.
  */
 ri_status ri_grid_merge(struct ri_grid *dst, const struct ri_grid *src, uint32_t *out_overflowed);
+
+/**
+ * The roughest valid cells, roughest first (ties: lower row-major index first), into
+ * `out[0 .. *out_written]`: as many as `out_len` allows or the grid has valid cells.
+ * What a speed planner asks: "where is the worst ground ahead, and how bad is it".
+ * `out_len` may be 0 (then `*out_written` is 0).
+ *
+ * Errors: `RI_STATUS_NULL_ARGUMENT`, `RI_STATUS_INVALID_GRID`.
+ *
+ * # Safety
+ * `grid` as for `ri_grid_cell`; `out` must be valid for writing `out_len` elements
+ * and `out_written` for writing one `size_t`.
+ */
+ri_status ri_grid_roughest(const struct ri_grid *grid,
+                           struct ri_rough_cell *out,
+                           size_t out_len,
+                           size_t *out_written);
 
 #if defined(RI_HEAP)
 /**

@@ -179,6 +179,7 @@ private:
 using Config = ri_config;
 using IngestStats = ri_ingest_stats;
 using Summary = ri_summary;
+using RoughCell = ri_rough_cell;
 using Geometry = ri_geometry;
 
 /// The state of a cell.
@@ -623,6 +624,18 @@ public:
         return b;
     }
 #endif
+
+    /// The roughest valid cells into `out`, roughest first; returns how many were
+    /// written (at most `out.size()`).
+    std::size_t roughest(span<RoughCell> out) const
+    {
+        std::size_t written = 0;
+        RoughCell dummy{};
+        detail::check(ri_grid_roughest(grid_, out.size() ? out.data() : &dummy, out.size(),
+                                       &written),
+                      "ri_grid_roughest");
+        return written;
+    }
 
     Summary summary() const
     {

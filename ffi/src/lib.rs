@@ -222,6 +222,33 @@ pub struct ri_summary {
     pub mean_ri: f32,
 }
 
+/// One entry of `ri_grid_roughest`: a valid cell and its RI.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ri_rough_cell {
+    /// Column (map x).
+    pub col: u32,
+    /// Row (map y).
+    pub row: u32,
+    /// Roughness index.
+    pub ri: f32,
+    /// Points in the cell.
+    pub n: u32,
+}
+
+// `ri_grid_roughest` lets the core write straight into the caller's array, so the C
+// struct must have exactly the core's layout.
+const _: () = {
+    use core::mem::offset_of;
+    use ri_core::RoughCell;
+    assert!(size_of::<ri_rough_cell>() == size_of::<RoughCell>());
+    assert!(align_of::<ri_rough_cell>() == align_of::<RoughCell>());
+    assert!(offset_of!(ri_rough_cell, col) == offset_of!(RoughCell, col));
+    assert!(offset_of!(ri_rough_cell, row) == offset_of!(RoughCell, row));
+    assert!(offset_of!(ri_rough_cell, ri) == offset_of!(RoughCell, ri));
+    assert!(offset_of!(ri_rough_cell, n) == offset_of!(RoughCell, n));
+};
+
 /// A roughness grid (opaque). It lives at the start of the memory given to
 /// `ri_grid_init` (or allocated by `ri_grid_new`), with its cells right after it.
 pub struct ri_grid {
@@ -1216,6 +1243,39 @@ pub unsafe extern "C" fn ri_grid_merge(
         let overflowed = dst.merge_from(src)?;
         // SAFETY: checked non-NULL; the caller's contract.
         unsafe { put(out_overflowed, overflowed) };
+        Ok(())
+    })
+}
+
+/// The roughest valid cells, roughest first (ties: lower row-major index first), into
+/// `out[0 .. *out_written]`: as many as `out_len` allows or the grid has valid cells.
+/// What a speed planner asks: "where is the worst ground ahead, and how bad is it".
+/// `out_len` may be 0 (then `*out_written` is 0).
+///
+/// Errors: `RI_STATUS_NULL_ARGUMENT`, `RI_STATUS_INVALID_GRID`.
+///
+/// # Safety
+/// `grid` as for `ri_grid_cell`; `out` must be valid for writing `out_len` elements
+/// and `out_written` for writing one `size_t`.
+#[no_mangle]
+pub unsafe extern "C" fn ri_grid_roughest(
+    grid: *const ri_grid,
+    out: *mut ri_rough_cell,
+    out_len: usize,
+    out_written: *mut usize,
+) -> ri_status {
+    guard(|| {
+        non_null(&[out.is_null(), out_written.is_null()])?;
+        // SAFETY: the caller's contract.
+        let grid = unsafe { grid_ref(grid) }?;
+        // SAFETY: `out` holds `out_len` writable elements (the caller's contract);
+        // `ri_rough_cell` has `RoughCell`'s layout (checked at compile time above) and
+        // every bit pattern the core writes is a valid value of it.
+        let cells =
+            unsafe { core::slice::from_raw_parts_mut(out.cast::<ri_core::RoughCell>(), out_len) };
+        let written = grid.roughest_into(cells);
+        // SAFETY: checked non-NULL; the caller's contract.
+        unsafe { put(out_written, written) };
         Ok(())
     })
 }

@@ -856,6 +856,68 @@ static void test_merge(void)
     ri_grid_free(other);
 }
 
+/* Sorts golden cells by the f64 reference RI, roughest first (qsort comparator). */
+static int by_reference_ri_desc(const void *a, const void *b)
+{
+    const golden_cell *x = *(const golden_cell *const *)a, *y = *(const golden_cell *const *)b;
+    return (x->ri < y->ri) - (x->ri > y->ri);
+}
+
+static void test_roughest(void)
+{
+    /* Case 1 (mounted and posed): the order of its valid cells by the golden f64 RI
+     * is the reference; ri_grid_roughest must list the same cells in that order. */
+    const golden_case *gc = &golden_cases[1];
+    ri_config cfg = case_config(gc);
+    const double *e = gc->extrinsics.t, *p = gc->pose.t;
+    const golden_cell *order[64];
+    ri_rough_cell out[64];
+    size_t n_valid = 0, i, written = 99;
+    ri_grid *g = NULL;
+    ri_ingest_stats st;
+    for (i = 0; i < gc->n_cells && n_valid < 64; i++) {
+        if (gc->cells[i].state == 2) {
+            order[n_valid++] = &gc->cells[i];
+        }
+    }
+    CHECK(n_valid >= 8);
+    qsort(order, n_valid, sizeof order[0], by_reference_ri_desc);
+    CHECK_STATUS(ri_grid_new(gc->cols, gc->rows, &cfg, gc->origin_m[0], gc->origin_m[1], &g),
+                 RI_STATUS_OK);
+    if (!g) {
+        return;
+    }
+    CHECK_STATUS(ri_grid_set_extrinsics_rpy(g, (float)e[0], (float)e[1], (float)e[2],
+                                            (float)e[3], (float)e[4], (float)e[5]),
+                 RI_STATUS_OK);
+    CHECK_STATUS(ri_grid_set_pose_rpy(g, (float)p[0], (float)p[1], (float)p[2], (float)p[3],
+                                      (float)p[4], (float)p[5]),
+                 RI_STATUS_OK);
+    CHECK_STATUS(ri_grid_roughest(NULL, out, 4, &written), RI_STATUS_NULL_ARGUMENT);
+    CHECK_STATUS(ri_grid_roughest(g, NULL, 4, &written), RI_STATUS_NULL_ARGUMENT);
+    CHECK_STATUS(ri_grid_roughest(g, out, 4, NULL), RI_STATUS_NULL_ARGUMENT);
+    CHECK(written == 99);
+    /* Empty grid: nothing to list. */
+    CHECK_STATUS(ri_grid_roughest(g, out, 4, &written), RI_STATUS_OK);
+    CHECK(written == 0);
+    CHECK_STATUS(ingest_layout(g, gc, INTERLEAVED, &st), RI_STATUS_OK);
+    CHECK_STATUS(ri_grid_roughest(g, out, 0, &written), RI_STATUS_OK);
+    CHECK(written == 0);
+    CHECK_STATUS(ri_grid_roughest(g, out, 5, &written), RI_STATUS_OK);
+    CHECK(written == 5);
+    for (i = 0; i < written; i++) {
+        CHECK(out[i].col == order[i]->col && out[i].row == order[i]->row);
+        CHECK(fabs(out[i].ri - order[i]->ri) <= GOLDEN_RI_REL * order[i]->ri);
+        CHECK(out[i].n == order[i]->count);
+    }
+    /* A buffer larger than the number of valid cells gets all of them. */
+    CHECK_STATUS(ri_grid_roughest(g, out, 64, &written), RI_STATUS_OK);
+    CHECK(written == n_valid);
+    CHECK(out[written - 1].col == order[n_valid - 1]->col &&
+          out[written - 1].row == order[n_valid - 1]->row);
+    ri_grid_free(g);
+}
+
 int main(void)
 {
     test_status_and_version();
@@ -868,6 +930,7 @@ int main(void)
     test_readouts();
     test_rolling();
     test_merge();
+    test_roughest();
     test_golden();
     printf("c-api: %u passed, %u failed\n", passed, failed);
     return failed == 0 ? 0 : 1;

@@ -234,6 +234,11 @@ void test_grid()
     CHECK(g.ri_upper_bound(1, 1, 0.95f) > c.ri);
     ri::Summary s = g.summary();
     CHECK(s.valid == 1 && s.empty == 11);
+    std::array<ri::RoughCell, 3> top{};
+    CHECK(g.roughest(top) == 1);
+    CHECK(top[0].col == 1 && top[0].row == 1 && top[0].n == 40 &&
+          close_rel(top[0].ri, sigma / 0.09, 1e-4));
+    CHECK(g.roughest(ri::span<ri::RoughCell>()) == 0);
     auto n_valid = std::count_if(g.cells().begin(), g.cells().end(),
                                  [](const ri::Cell &x) { return x.valid(); });
     CHECK(n_valid == 1);
