@@ -195,7 +195,7 @@ fn study_file(args: &CellsizeArgs, path: &PathBuf) -> Result<Vec<Row>, CliError>
     for &cell in &args.sizes {
         let cfg = config(cell, args.clearance, args.min_points)?;
         let place = place_grid(&cloud, cell, args.input.bounds)?;
-        let (map, _) = grid_cloud(&cloud, cfg, place, &mut |_, _| {})?;
+        let (map, _) = grid_cloud::<Welford>(&cloud, cfg, place, &mut |_, _| {})?;
         let (received, valid) = received_and_valid(&map);
         rows.push(Row {
             cell_m: cell,

@@ -1,11 +1,12 @@
 //! Point cloud → runtime-sized `ri_core` grid → `MapLayers`.
 
 use crate::error::CliError;
-use ri_core::{Config, GridView, IngestStats, Welford};
+use ri_core::{Accumulator, Config, GridView, IngestStats};
 use ri_io::{MapLayers, PointCloud};
 
-/// Beyond this many cells the grid's memory (12 bytes a cell) and the pictures get
-/// unreasonable for a desktop tool: 25 M cells is 300 MB.
+/// Beyond this many cells the grid's memory (16 bytes a `Welford` cell, 52 a
+/// `PlaneFit` one) and the pictures get unreasonable for a desktop tool: 25 M cells is
+/// 400 MB (1.3 GB detrended).
 pub const MAX_CELLS: u64 = 25_000_000;
 
 /// Points ingested per call, so the progress bar moves on big files.
@@ -95,14 +96,15 @@ pub fn config(cell_size_m: f64, clearance_m: f64, min_points: u32) -> Result<Con
     Ok(c)
 }
 
-/// Bins every point of `cloud` into a grid at `place` and reads it out.
-pub fn grid_cloud(
+/// Bins every point of `cloud` into a grid of `A` cells at `place` and reads it out:
+/// `Welford` for the paper's RI, `PlaneFit` for roughness about each cell's slope.
+pub fn grid_cloud<A: Accumulator>(
     cloud: &PointCloud,
     config: Config,
     place: WorldGrid,
     progress: &mut dyn FnMut(u64, u64),
 ) -> Result<(MapLayers, IngestStats), CliError> {
-    let mut cells = vec![Welford::EMPTY; place.cols as usize * place.rows as usize];
+    let mut cells = vec![A::EMPTY; place.cols as usize * place.rows as usize];
     // The grid lives in the cloud's local frame; its corner is moved there in f64
     // before it becomes f32, like the points.
     let corner_local = [

@@ -5,7 +5,8 @@ use crate::gridding::{config, grid_cloud, parse_bounds, place_grid};
 use crate::output::{check_writable, write_all_atomic};
 use crate::progress::Progress;
 use clap::Args;
-use ri_io::{Format, MapSummary, PngOptions, PointCloud, ReadOptions, UpAxis};
+use ri_core::{PlaneFit, Welford};
+use ri_io::{ClassSet, Format, MapSummary, PngOptions, PointCloud, ReadOptions, UpAxis};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -18,6 +19,10 @@ pub struct InputArgs {
     /// Only cells inside xmin,ymin,xmax,ymax (input coordinates, after --up-axis).
     #[arg(long, value_name = "XMIN,YMIN,XMAX,YMAX", value_parser = parse_bounds, allow_hyphen_values = true)]
     pub bounds: Option<[f64; 4]>,
+    /// LAS/LAZ: keep only these classification codes, comma-separated (2 = ground;
+    /// surveys also classify trees and roofs, whose spread is not terrain roughness).
+    #[arg(long, value_delimiter = ',', value_name = "CODES")]
+    pub class: Vec<u8>,
     /// Input format, when neither the content nor the extension tells
     /// (las, laz, pcd, ply, xyz).
     #[arg(long, value_parser = parse_format)]
@@ -46,6 +51,11 @@ pub struct MapArgs {
     /// Points a cell needs for a valid RI.
     #[arg(long, default_value_t = 30, value_name = "N")]
     pub min_points: u32,
+    /// Roughness about each cell's least-squares plane instead of about its mean
+    /// elevation (σ of the residuals, n − 3 dof): slopes stop counting as rough. The
+    /// paper's RI is without this; use it on hillside surveys.
+    #[arg(long)]
+    pub detrend: bool,
     #[command(flatten)]
     pub input: InputArgs,
     /// Write a PNG heatmap here.
@@ -87,6 +97,7 @@ pub fn load(
     progress.stage("reading");
     let options = ReadOptions {
         up_axis: input.up_axis,
+        las_classes: (!input.class.is_empty()).then(|| ClassSet::from_codes(&input.class)),
     };
     let cloud = ri_io::read_cloud_with_progress(&bytes, format, &options, &mut |d, t| {
         progress.update(d, t)
@@ -119,7 +130,12 @@ pub fn run(args: &MapArgs) -> Result<(), CliError> {
     };
     let place = place_grid(&cloud, args.cell, args.input.bounds)?;
     progress.stage("gridding");
-    let (map, ingest) = grid_cloud(&cloud, cfg, place, &mut |d, t| progress.update(d, t))?;
+    let mut on_progress = |d, t| progress.update(d, t);
+    let (map, ingest) = if args.detrend {
+        grid_cloud::<PlaneFit>(&cloud, cfg, place, &mut on_progress)?
+    } else {
+        grid_cloud::<Welford>(&cloud, cfg, place, &mut on_progress)?
+    };
     progress.finish();
     let elapsed_s = started.elapsed().as_secs_f64();
 
@@ -136,12 +152,13 @@ pub fn run(args: &MapArgs) -> Result<(), CliError> {
     let mut files = Vec::new();
     if let Some(p) = &args.png {
         let title = format!(
-            "{}  CELL {} m  h {} m",
+            "{}  CELL {} m  h {} m{}",
             args.file
                 .file_name()
                 .map_or_else(String::new, |n| n.to_string_lossy().to_uppercase()),
             args.cell,
-            args.clearance
+            args.clearance,
+            if args.detrend { "  DETRENDED" } else { "" }
         );
         let opts = PngOptions {
             ri_max: args.ri_max,

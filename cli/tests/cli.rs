@@ -494,3 +494,73 @@ fn cellsize_sim_finds_range_growing_with_cell_size() {
     let out = ri(&["cellsize"]);
     assert!(!out.status.success(), "a source is required");
 }
+
+#[test]
+fn detrend_measures_roughness_about_the_slope() {
+    // A 30 % ramp with ±5 mm alternating noise in one 0.5 m cell, as XYZ text.
+    let dir = tmp();
+    let mut text_in = String::new();
+    let mut pts = Vec::new();
+    for i in 0..200 {
+        let (x, y) = (
+            0.01 + 0.0024 * i as f64,
+            0.01 + 0.0023 * ((i * 37) % 200) as f64,
+        );
+        let z = 0.3 * x + if i % 2 == 0 { 0.005 } else { -0.005 };
+        text_in.push_str(&format!("{x} {y} {z}\n"));
+        pts.push([x, y, z]);
+    }
+    let input = dir.path().join("ramp.xyz");
+    std::fs::write(&input, text_in).expect("write");
+    let ri_of = |extra: &[&str]| {
+        let csv = dir.path().join("out.csv");
+        let mut args = vec!["map", s(&input), "--cell", "0.5", "--bounds", "0,0,0.5,0.5"];
+        args.extend_from_slice(extra);
+        args.extend_from_slice(&["--csv", s(&csv)]);
+        let out = ri(&args);
+        assert!(out.status.success(), "{}", text(&out.stderr));
+        let table = std::fs::read_to_string(&csv).expect("csv");
+        let row = table.lines().nth(1).expect("one cell").to_owned();
+        row.split(',')
+            .nth(7)
+            .expect("ri")
+            .parse::<f64>()
+            .expect("number")
+    };
+    // Reference: f64 least squares z = a + b x + c y, residual σ with n − 3 dof.
+    let n = pts.len() as f64;
+    let m = |k: usize| pts.iter().map(|p| p[k]).sum::<f64>() / n;
+    let (mx, my, mz) = (m(0), m(1), m(2));
+    let sum = |f: &dyn Fn(&[f64; 3]) -> f64| pts.iter().map(f).sum::<f64>();
+    let sxx = sum(&|p| (p[0] - mx).powi(2));
+    let syy = sum(&|p| (p[1] - my).powi(2));
+    let sxy = sum(&|p| (p[0] - mx) * (p[1] - my));
+    let sxz = sum(&|p| (p[0] - mx) * (p[2] - mz));
+    let syz = sum(&|p| (p[1] - my) * (p[2] - mz));
+    let det = sxx * syy - sxy * sxy;
+    let (b, c) = ((syy * sxz - sxy * syz) / det, (sxx * syz - sxy * sxz) / det);
+    let rss = sum(&|p| ((p[2] - mz) - b * (p[0] - mx) - c * (p[1] - my)).powi(2));
+    let want_detrended = (rss / (n - 3.0)).sqrt() / H;
+    let want_raw = (sum(&|p| (p[2] - mz).powi(2)) / (n - 1.0)).sqrt() / H;
+    let (raw, detrended) = (ri_of(&[]), ri_of(&["--detrend"]));
+    assert!(
+        (raw - want_raw).abs() < 1e-3 * want_raw,
+        "raw {raw} vs {want_raw}"
+    );
+    assert!(
+        (detrended - want_detrended).abs() < 2e-3 * want_detrended,
+        "detrended {detrended} vs {want_detrended}"
+    );
+    assert!(raw > 5.0 * detrended, "the slope dominates the raw RI");
+    // --class is for LAS/LAZ; on XYZ it is a clear error.
+    let out = ri(&[
+        "map",
+        s(&input),
+        "--class",
+        "2",
+        "--json",
+        s(&dir.path().join("j.json")),
+    ]);
+    assert!(!out.status.success());
+    assert!(text(&out.stderr).contains("LAS"), "{}", text(&out.stderr));
+}

@@ -47,8 +47,15 @@ pub fn read_cloud(
     };
     let format =
         Format::detect(file_name.as_deref(), bytes).map_err(|e| JsError::new(&e.to_string()))?;
-    let cloud = ri_io::read_cloud(bytes, format, &ReadOptions { up_axis })
-        .map_err(|e| JsError::new(&e.to_string()))?;
+    let cloud = ri_io::read_cloud(
+        bytes,
+        format,
+        &ReadOptions {
+            up_axis,
+            ..ReadOptions::default()
+        },
+    )
+    .map_err(|e| JsError::new(&e.to_string()))?;
     let o = Object::new();
     set(&o, "format", format.name());
     set(&o, "xyz", Float32Array::from(&cloud.xyz_m[..]));

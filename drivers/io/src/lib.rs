@@ -25,7 +25,7 @@ mod write;
 
 pub use cloud::{GeoKeys, PointCloud, UpAxis};
 pub use map::{percentile_sorted, CellKind, CellRecord, MapLayers, RiStats};
-pub use read::{read_cloud, read_cloud_with_progress, Format, ReadError, ReadOptions};
+pub use read::{read_cloud, read_cloud_with_progress, ClassSet, Format, ReadError, ReadOptions};
 pub use write::csv::{write_csv, CSV_HEADER};
 pub use write::geotiff::write_geotiff;
 pub use write::json::{summary_json, MapSummary};

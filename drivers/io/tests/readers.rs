@@ -2,7 +2,7 @@
 //! crate's writer, PCD and PLY as bytes built by hand here, XYZ as text. Coordinates
 //! are UTM-sized so the f64 origin handling is exercised on every format.
 
-use ri_io::{read_cloud, Format, GeoKeys, ReadError, ReadOptions, UpAxis};
+use ri_io::{read_cloud, ClassSet, Format, GeoKeys, ReadError, ReadOptions, UpAxis};
 use std::io::Cursor;
 
 /// UTM-like points: easting ~273 000 m, northing ~5 274 000 m, with millimetre
@@ -265,7 +265,10 @@ property float y\nproperty float z\nend_header\n"
     for v in [1.0f32, 0.5, 2.0, 3.0, 0.25, 4.0] {
         bytes.extend_from_slice(&v.to_le_bytes());
     }
-    let opts = ReadOptions { up_axis: UpAxis::Y };
+    let opts = ReadOptions {
+        up_axis: UpAxis::Y,
+        ..ReadOptions::default()
+    };
     let cloud = read_cloud(&bytes, Format::Ply, &opts).expect("read");
     // (x, y, z) → (z, x, y): elevation is the input's y.
     assert_points(&cloud, &[[2.0, 1.0, 0.5], [4.0, 3.0, 0.25]], 1e-6);
@@ -371,4 +374,60 @@ fn garbage_never_panics() {
             let _ = read_cloud(&bytes, format, &ReadOptions::default());
         }
     }
+}
+
+#[test]
+fn las_class_filter_keeps_only_the_given_codes() {
+    // Ground (2), high vegetation (5) and building (6) points, written by `las`.
+    let mut builder = las::Builder::from((1, 2));
+    builder.point_format = las::point::Format::new(1).expect("format 1");
+    let header = builder.into_header().expect("header");
+    let mut writer = las::Writer::new(Cursor::new(Vec::new()), header).expect("writer");
+    let mut want_ground = 0;
+    for i in 0..300u32 {
+        let class = [2u8, 5, 6][(i % 3) as usize];
+        want_ground += usize::from(class == 2);
+        writer
+            .write_point(las::Point {
+                x: f64::from(i) * 0.01,
+                y: 1.0,
+                z: if class == 2 { 0.0 } else { 12.0 },
+                classification: las::point::Classification::new(class).expect("class"),
+                gps_time: Some(0.0),
+                ..Default::default()
+            })
+            .expect("write point");
+    }
+    let bytes = writer.into_inner().expect("finish").into_inner();
+    let all = read_cloud(&bytes, Format::Las, &ReadOptions::default()).expect("all");
+    assert_eq!(all.len(), 300);
+    let ground_only = ReadOptions {
+        las_classes: Some(ClassSet::from_codes(&[2])),
+        ..ReadOptions::default()
+    };
+    let ground = read_cloud(&bytes, Format::Las, &ground_only).expect("ground");
+    assert_eq!(ground.len(), want_ground);
+    assert!(
+        ground.max_m[2] < 1e-9,
+        "no 12 m canopy or roof point survives"
+    );
+    let two = ReadOptions {
+        las_classes: Some(ClassSet::from_codes(&[2, 6])),
+        ..ReadOptions::default()
+    };
+    assert_eq!(
+        read_cloud(&bytes, Format::Las, &two).expect("2+6").len(),
+        200
+    );
+    // No point of the class: a clear error, not an empty map.
+    let water = ReadOptions {
+        las_classes: Some(ClassSet::from_codes(&[9])),
+        ..ReadOptions::default()
+    };
+    assert!(matches!(
+        read_cloud(&bytes, Format::Las, &water),
+        Err(ReadError::NoPoints { .. })
+    ));
+    // A class filter on a format without classes is refused.
+    assert!(read_cloud(b"0 0 0\n1 1 1\n", Format::Xyz, &ground_only).is_err());
 }

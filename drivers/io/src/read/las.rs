@@ -11,6 +11,7 @@ const BATCH_POINTS: u64 = 65_536;
 pub(super) fn read(
     bytes: &[u8],
     format: Format,
+    classes: Option<super::ClassSet>,
     out: &mut Vec<[f64; 3]>,
     progress: &mut dyn FnMut(u64, u64),
 ) -> Result<Option<GeoKeys>, ReadError> {
@@ -56,8 +57,16 @@ pub(super) fn read(
                 detail: format!("only {done} of {total} declared points present"),
             });
         }
-        for ((x, y), z) in pd.x().zip(pd.y()).zip(pd.z()) {
-            out.push([x, y, z]);
+        match classes {
+            None => out.extend(pd.x().zip(pd.y()).zip(pd.z()).map(|((x, y), z)| [x, y, z])),
+            Some(keep) => out.extend(
+                pd.x()
+                    .zip(pd.y())
+                    .zip(pd.z())
+                    .zip(pd.classification())
+                    .filter(|&(_, c)| keep.contains(c))
+                    .map(|(((x, y), z), _)| [x, y, z]),
+            ),
         }
         done += pd.len() as u64;
         progress(done, total);

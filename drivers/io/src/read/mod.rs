@@ -105,6 +105,30 @@ impl fmt::Display for Format {
 pub struct ReadOptions {
     /// The input axis that points up; it becomes the map's z (elevation).
     pub up_axis: UpAxis,
+    /// LAS/LAZ only: keep just these classification codes (ASPRS: 2 = ground, 3–5 =
+    /// vegetation, 6 = building, 9 = water). Airborne surveys classify trees and roofs
+    /// too, and their spread would swamp the ground's roughness. `None` keeps all.
+    pub las_classes: Option<ClassSet>,
+}
+
+/// A set of LAS classification codes (0–255).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct ClassSet([u64; 4]);
+
+impl ClassSet {
+    /// The set of the given codes.
+    pub fn from_codes(codes: &[u8]) -> Self {
+        let mut bits = [0u64; 4];
+        for &c in codes {
+            bits[usize::from(c >> 6)] |= 1 << (c & 63);
+        }
+        ClassSet(bits)
+    }
+
+    /// Whether `code` is in the set.
+    pub fn contains(&self, code: u8) -> bool {
+        self.0[usize::from(code >> 6)] & (1 << (code & 63)) != 0
+    }
 }
 
 /// Why a file could not be read. The CLI prefixes the file name.
@@ -168,8 +192,16 @@ pub fn read_cloud_with_progress(
     // crash of the CLI (where panics unwind; on wasm they abort regardless).
     let result = catch_unwind(AssertUnwindSafe(|| {
         let mut points: Vec<[f64; 3]> = Vec::new();
+        if options.las_classes.is_some() && !matches!(format, Format::Las | Format::Laz) {
+            return Err(ReadError::Malformed {
+                format,
+                detail: "a classification filter applies to LAS/LAZ only".to_owned(),
+            });
+        }
         let geo_keys = match format {
-            Format::Las | Format::Laz => las::read(bytes, format, &mut points, progress)?,
+            Format::Las | Format::Laz => {
+                las::read(bytes, format, options.las_classes, &mut points, progress)?
+            }
             Format::Pcd => {
                 pcd::read(bytes, &mut points, progress)?;
                 None
