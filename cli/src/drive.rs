@@ -5,9 +5,6 @@ use ri_core::{Extrinsics, Pose};
 use ri_sim::{CloudFilter, PointCloud, SimConfig, Sr4000Sim, TerrainKind};
 use std::time::{Duration, Instant};
 
-/// Camera pitch below the horizon for the simulated drives (see `simulate`).
-pub const MOUNT_PITCH_DEG: f32 = 30.0;
-
 /// One simulated frame: camera-frame points and the vehicle pose it was taken at.
 pub struct SimFrame {
     /// Vehicle → map.
@@ -45,13 +42,11 @@ pub fn simulate(
     let mut cfg = SimConfig::new(terrain, seed);
     cfg.speed_mps = speed_mps as f32;
     cfg.frame_rate_hz = fps as f32;
-    // Pitched 30° down, the top image row (17.3° above the optical axis) meets the
-    // ground 4.0 m ahead, inside the 5 m unambiguous range at 30 MHz. At the
-    // simulator's default 25° it meets it at 6.6 m, and on bright ground (gravel,
-    // roots, grass) those returns fold back to ~1.6 m with enough confidence to pass
-    // the driver's filter: phantom points 0.7 m up that wreck the RI of the cells
-    // just ahead. Mounting so the whole view stays in range is the field fix too.
-    cfg.pitch_rad = MOUNT_PITCH_DEG.to_radians();
+    // The simulator's default mount (0.9 m up, pitched 30° down) keeps the top image
+    // row's ground 4.0 m ahead, inside the 5 m unambiguous range at 30 MHz. Pitched
+    // less (25°) it meets the ground at 6.6 m, and on bright ground those returns fold
+    // back to ~1.6 m with enough confidence to pass the filter: phantom points 0.7 m up
+    // that wreck the RI of the cells just ahead. See docs on the SR4000 mount.
     let mut sim = Sr4000Sim::new(cfg).map_err(|e| CliError::Sim(e.to_string()))?;
     let extrinsics = Extrinsics::from_row_major(&sim.extrinsics_row_major())
         .map_err(|e| CliError::Sim(format!("camera extrinsics: {e}")))?;

@@ -31,7 +31,7 @@ pub struct SimDrive {
 
 #[wasm_bindgen]
 impl SimDrive {
-    /// The reference drive (1.5 m/s, camera 0.9 m up, 25° down) over `terrain` (one
+    /// The reference drive (1.5 m/s, camera 0.9 m up, 30° down) over `terrain` (one
     /// of `SimDrive.terrains()`), at `frameRateHz` frames per second (default 50, the
     /// SR4000's; a map over a few metres needs only a few frames, and each frame costs
     /// a full ray-march of the terrain).
