@@ -156,15 +156,7 @@ impl<A: Accumulator, const COLS: usize, const ROWS: usize> Grid<[[A; COLS]; ROWS
                 Ok(g) => g,
                 Err(e) => return Err(e),
             };
-        Ok(Self {
-            cells: [[A::EMPTY; COLS]; ROWS],
-            config,
-            geometry,
-            extrinsics: Extrinsics::IDENTITY,
-            pose: Pose::IDENTITY,
-            sensor_to_map: Affine3A::IDENTITY,
-            ring: [0, 0],
-        })
+        Ok(Self::assemble([[A::EMPTY; COLS]; ROWS], config, geometry))
     }
 }
 
@@ -184,15 +176,20 @@ impl<S: CellStorage> Grid<S> {
             return Err(ConfigError::CellBuffer);
         }
         storage.cells_mut().fill(S::Cell::EMPTY);
-        Ok(Self {
-            cells: storage,
+        Ok(Self::assemble(storage, config, geometry))
+    }
+
+    /// A fresh grid over checked parts: identity transforms, no scroll.
+    const fn assemble(cells: S, config: Config, geometry: GridGeometry) -> Self {
+        Self {
+            cells,
             config,
             geometry,
             extrinsics: Extrinsics::IDENTITY,
             pose: Pose::IDENTITY,
             sensor_to_map: Affine3A::IDENTITY,
             ring: [0, 0],
-        })
+        }
     }
 
     /// The method parameters.
