@@ -8,6 +8,11 @@ use std::io::Cursor;
 /// progress bar.
 const BATCH_POINTS: u64 = 65_536;
 
+/// LASzip stores a point in several bytes (surveys: 4–8; `Topography.laz` 7.3); eight
+/// points per byte is far beyond any real compression ratio, so a header claiming more
+/// is corrupt.
+const MAX_LAZ_POINTS_PER_BYTE: u64 = 8;
+
 pub(super) fn read(
     bytes: &[u8],
     format: Format,
@@ -38,8 +43,20 @@ pub(super) fn read(
                 ),
             });
         }
+    } else if total > MAX_LAZ_POINTS_PER_BYTE.saturating_mul(bytes.len() as u64) {
+        // A corrupt count would otherwise have the decompressor turn garbage into
+        // billions of points (minutes of work, gigabytes; on wasm an abort).
+        return Err(ReadError::Malformed {
+            format,
+            detail: format!(
+                "header declares {total} points, more than a {}-byte LAZ file can hold \
+                 (at most {MAX_LAZ_POINTS_PER_BYTE} points per compressed byte)",
+                bytes.len()
+            ),
+        });
     }
-    out.reserve(usize::try_from(total.min(1 << 28)).unwrap_or(0));
+    // Never reserve more than the file could describe: the count is the file's claim.
+    out.reserve(usize::try_from(total.min(bytes.len() as u64)).unwrap_or(0));
     let mut done = 0u64;
     while done < total {
         let pd = reader.read_points(BATCH_POINTS).map_err(|e| match format {
