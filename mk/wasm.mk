@@ -27,8 +27,8 @@ setup-wasm:
 	  echo "installing wasm-bindgen-cli $(WASM_BINDGEN_VERSION) (must equal the locked wasm-bindgen crate)"; \
 	  $(CARGO) install --locked wasm-bindgen-cli --version $(WASM_BINDGEN_VERSION); \
 	fi
-	@command -v chromium >/dev/null || { apt-get update && apt-get install -y chromium; }
-	@command -v node >/dev/null || { apt-get update && apt-get install -y nodejs npm; }
+	@command -v chromium >/dev/null || { apt-get update && DEBIAN_FRONTEND=noninteractive apt-get install -y chromium; }
+	@command -v node >/dev/null || { apt-get update && DEBIAN_FRONTEND=noninteractive apt-get install -y nodejs npm; }
 	@cd wasm && if ! node -e 'process.exit(require("playwright-core/package.json").version === require("./package-lock.json").packages["node_modules/playwright-core"].version ? 0 : 1)' 2>/dev/null; then \
 	  npm ci --no-audit --no-fund; \
 	fi
