@@ -16,9 +16,9 @@ TEST_TARGETS :=
 
 -include mk/*.mk
 
-.PHONY: test setup setup-rust fmt-check clippy rust-test baremetal no-panic bench demo $(SETUP_TARGETS) $(TEST_TARGETS)
+.PHONY: test setup setup-rust fmt-check clippy rust-test doc-check baremetal no-panic bench demo $(SETUP_TARGETS) $(TEST_TARGETS)
 
-test: setup fmt-check clippy rust-test baremetal no-panic $(TEST_TARGETS)
+test: setup fmt-check clippy rust-test doc-check baremetal no-panic $(TEST_TARGETS)
 	@echo "make test: all checks passed"
 
 setup: $(SETUP_TARGETS)
@@ -39,6 +39,11 @@ clippy:
 
 rust-test:
 	$(CARGO) test --workspace --locked
+
+# The API docs build without broken links or missing docs (libraries only: the CLI's
+# binary is also called `ri`, like the C library, and their doc folders would clash).
+doc-check:
+	RUSTDOCFLAGS="-D warnings" $(CARGO) doc --workspace --no-deps --lib --locked
 
 # The proof that ri-core is `no_std` without `alloc`: a bare-metal target has neither.
 baremetal:
