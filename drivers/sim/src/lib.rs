@@ -31,6 +31,7 @@
 
 pub mod camera;
 pub mod config;
+pub mod raycast;
 pub mod rng;
 mod sim;
 pub mod terrain;

@@ -101,21 +101,116 @@ pub fn lattice_unit(seed: u64, salt: u32, i: i32, j: i32) -> f32 {
 /// lattice values with a quintic fade, so it is C² and its range stays within [-1, 1]
 /// (the ray caster relies on that bound).
 pub fn lattice_noise(seed: u64, salt: u32, x_m: f32, y_m: f32, scale_m: f32) -> f32 {
+    let (i, j, tu, tv) = lattice_cell(x_m, y_m, scale_m);
+    blend(corner_values(seed, salt, i, j), tu, tv)
+}
+
+/// The four lattice values of the last lattice cells one noise layer was evaluated in
+/// (direct-mapped by the cell's index mod 4 in each direction, so neighbouring cells do
+/// not evict each other): a ray march and its neighbours look up the same cells many
+/// times, and the hashes are most of the cost of the noise.
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct NoiseCell {
+    slots: [NoiseSlot; 16],
+}
+
+#[derive(Clone, Copy, Debug, Default)]
+struct NoiseSlot {
+    key: Option<(i32, i32)>,
+    values: [f32; 4],
+}
+
+/// [`lattice_noise`] through a [`NoiseCell`]: the same arithmetic on the same values, so
+/// bit for bit the same result (the cell must only ever be used with one seed and salt).
+#[inline]
+pub(crate) fn lattice_noise_cached(
+    cell: &mut NoiseCell,
+    seed: u64,
+    salt: u32,
+    x_m: f32,
+    y_m: f32,
+    scale_m: f32,
+) -> f32 {
+    let (i, j, tu, tv) = lattice_cell(x_m, y_m, scale_m);
+    let slot = &mut cell.slots[((i & 3) | ((j & 3) << 2)) as usize];
+    if slot.key != Some((i, j)) {
+        slot.values = corner_values(seed, salt, i, j);
+        slot.key = Some((i, j));
+    }
+    blend(slot.values, tu, tv)
+}
+
+/// An upper bound of `lattice_noise(seed, salt, x, y, scale_m)` over every float point
+/// with `x_lo <= x <= x_hi`, `y_lo <= y <= y_hi`: the noise is a convex blend of the
+/// corner values of its cell, and `floor(x / scale)` is monotonic in `x`, so the largest
+/// lattice value of the covered cells bounds it (up to a rounding of a few ulps, which
+/// the caller's margin absorbs). Returns 1 when the box covers too many cells to be
+/// worth it.
+pub(crate) fn lattice_noise_max(
+    seed: u64,
+    salt: u32,
+    (x_lo, x_hi): (f32, f32),
+    (y_lo, y_hi): (f32, f32),
+    scale_m: f32,
+) -> f32 {
+    let i_lo = floor(x_lo / scale_m) as i32;
+    let i_hi = floor(x_hi / scale_m) as i32 + 1;
+    let j_lo = floor(y_lo / scale_m) as i32;
+    let j_hi = floor(y_hi / scale_m) as i32 + 1;
+    if !(x_lo <= x_hi && y_lo <= y_hi) || (i_hi - i_lo + 1) * (j_hi - j_lo + 1) > 25 {
+        return 1.0;
+    }
+    let mut m = -1.0f32;
+    for i in i_lo..=i_hi {
+        for j in j_lo..=j_hi {
+            m = m.max(lattice_value(seed, salt, i, j));
+        }
+    }
+    m
+}
+
+#[inline]
+fn lattice_cell(x_m: f32, y_m: f32, scale_m: f32) -> (i32, i32, f32, f32) {
     let u = x_m / scale_m;
     let v = y_m / scale_m;
-    let fu = u.floor();
-    let fv = v.floor();
-    let i = fu as i32;
-    let j = fv as i32;
-    let tu = fade(u - fu);
-    let tv = fade(v - fv);
-    let a = lattice_value(seed, salt, i, j);
-    let b = lattice_value(seed, salt, i + 1, j);
-    let c = lattice_value(seed, salt, i, j + 1);
-    let d = lattice_value(seed, salt, i + 1, j + 1);
+    let fu = floor(u);
+    let fv = floor(v);
+    (fu as i32, fv as i32, fade(u - fu), fade(v - fv))
+}
+
+#[inline]
+fn corner_values(seed: u64, salt: u32, i: i32, j: i32) -> [f32; 4] {
+    [
+        lattice_value(seed, salt, i, j),
+        lattice_value(seed, salt, i + 1, j),
+        lattice_value(seed, salt, i, j + 1),
+        lattice_value(seed, salt, i + 1, j + 1),
+    ]
+}
+
+#[inline]
+fn blend([a, b, c, d]: [f32; 4], tu: f32, tv: f32) -> f32 {
     let ab = a + (b - a) * tu;
     let cd = c + (d - c) * tu;
     ab + (cd - ab) * tv
+}
+
+/// `x.floor()`, bit for bit, without a library call: x86-64 without SSE4.1 has no
+/// rounding instruction, and `floorf` was a tenth of the simulator's time.
+#[inline(always)]
+pub(crate) fn floor(x: f32) -> f32 {
+    // Below 2^23 in magnitude a float may have a fraction; from there on it is an
+    // integer (or not finite) and is its own floor. Zero keeps its sign that way too.
+    if x.abs() < 8_388_608.0 && x != 0.0 {
+        let t = x as i32 as f32; // rounds towards zero, exactly
+        if t > x {
+            t - 1.0
+        } else {
+            t
+        }
+    } else {
+        x
+    }
 }
 
 fn fade(t: f32) -> f32 {
@@ -148,6 +243,40 @@ mod tests {
         let var = xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0);
         assert!(mean.abs() < 0.01, "mean {mean}");
         assert!((var - 1.0).abs() < 0.01, "var {var}");
+    }
+
+    #[test]
+    fn fast_floor_is_floor() {
+        let specials = [
+            0.0f32,
+            -0.0,
+            0.5,
+            -0.5,
+            1.0,
+            -1.0,
+            8_388_607.5,
+            -8_388_607.5,
+        ];
+        let mut xs: Vec<f32> = specials.to_vec();
+        xs.extend([
+            8_388_608.0,
+            -8_388_609.0,
+            1e30,
+            -1e30,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+        ]);
+        xs.extend([f32::MIN_POSITIVE, -f32::MIN_POSITIVE, 1e-45, -1e-45]);
+        for k in 0..200_000 {
+            let x = (k as f32 - 100_000.0) * 0.003_7;
+            let up = f32::from_bits(x.to_bits() + 1);
+            let down = f32::from_bits(x.to_bits().saturating_sub(1));
+            xs.extend([x, up, down]);
+        }
+        for x in xs {
+            assert_eq!(floor(x).to_bits(), x.floor().to_bits(), "{x:e}");
+        }
+        assert!(floor(f32::NAN).is_nan());
     }
 
     #[test]

@@ -3,10 +3,11 @@
 use core::fmt;
 
 use crate::camera::{
-    self, flags, mode, pixel_ray, AMPLITUDE_SATURATION, COLS, FIXED_PATTERN_SIGMA_M, MAX_TRACE_M,
+    self, flags, mode, pixel_ray, AMPLITUDE_SATURATION, COLS, FIXED_PATTERN_SIGMA_M,
     NOISE_FLOOR_AMPLITUDE, PIXELS, ROWS,
 };
 use crate::config::{ConfigError, SimConfig};
+use crate::raycast::{cast_ray_reference, RayCaster};
 use crate::rng::SimRng;
 use crate::terrain::{SurfaceCache, Terrain, TerrainKind};
 
@@ -238,6 +239,10 @@ pub struct Sr4000Sim {
     connected: bool,
     refusals_left: u32,
     scratch: Frame,
+    // Its caches (surface bounds, roots, noise cells) depend on the terrain only, so
+    // they carry over from frame to frame.
+    caster: RayCaster,
+    reference_caster: bool,
 }
 
 impl Sr4000Sim {
@@ -266,7 +271,17 @@ impl Sr4000Sim {
             connected: true,
             refusals_left: 0,
             scratch: Frame::new(),
+            caster: RayCaster::new(),
+            reference_caster: false,
         })
+    }
+
+    /// Renders with [`cast_ray_reference`](crate::raycast::cast_ray_reference) (the
+    /// slow brute-force march) instead of [`RayCaster`]: the same frames, for tests and
+    /// benchmarks that compare the two.
+    #[doc(hidden)]
+    pub fn set_reference_caster(&mut self, on: bool) {
+        self.reference_caster = on;
     }
 
     /// Its settings.
@@ -441,23 +456,30 @@ impl Sr4000Sim {
         frame.unambiguous_range_m = range_max;
         frame.burst_pixels = 0;
 
-        let mut cache = SurfaceCache::default();
+        let terrain = self.terrain;
         for (i, ray_c) in self.rays.iter().enumerate() {
             let dir = matvec(&r_wc, *ray_c);
-            let (true_range_m, amplitude) = match cast_ray(&self.terrain, &mut cache, origin, dir) {
+            let t_hit = if self.reference_caster {
+                cast_ray_reference(&terrain, origin, dir)
+            } else {
+                self.caster.cast(&terrain, origin, dir)
+            };
+            let (true_range_m, amplitude) = match t_hit {
                 Some(t_hit) => {
+                    // The same values as the plain terrain functions, from warm caches.
+                    let cache = self.caster.cache(&terrain);
                     let hit = add(origin, scale(dir, t_hit));
-                    let depth = self.terrain.canopy_m(hit[0], hit[1]);
-                    let t = t_hit + self.terrain.penetration_m(&mut self.noise, depth, dir[2]);
+                    let depth = terrain.canopy_cached_m(cache, hit[0], hit[1]);
+                    let t = t_hit + terrain.penetration_m(&mut self.noise, depth, dir[2]);
                     let p = add(origin, scale(dir, t));
-                    let cos_inc = if self.terrain.kind() == TerrainKind::Grass {
+                    let cos_inc = if terrain.kind() == TerrainKind::Grass {
                         // The light meets blades of every orientation, not the canopy's
                         // envelope.
                         self.noise.uniform_in(0.3, 1.0)
                     } else {
-                        -dot(surface_normal(&self.terrain, p[0], p[1]), dir)
+                        -dot(surface_normal(&terrain, cache, p[0], p[1]), dir)
                     };
-                    let refl = self.terrain.reflectivity(p[0], p[1]);
+                    let refl = terrain.reflectivity_cached(cache, p[0], p[1]);
                     (
                         t,
                         camera::amplitude_model(t, cos_inc, refl, cfg.integration_time),
@@ -536,58 +558,11 @@ fn set_pixel(frame: &mut Frame, i: usize, word: u16, ray_c: Vec3, range_max: f32
     frame.z_m[i] = r * ray_c[2];
 }
 
-/// First intersection (ray parameter, metres) of a ray with the terrain's visible
-/// surface, or `None` within [`MAX_TRACE_M`].
-fn cast_ray(terrain: &Terrain, cache: &mut SurfaceCache, origin: Vec3, dir: Vec3) -> Option<f32> {
-    let (zmin, zmax) = terrain.height_bounds_m();
-    if dir[2] >= -1e-6 {
-        // Level or upward: a height field below the camera cannot be hit.
-        return None;
-    }
-    let down = -dir[2];
-    let t0 = ((origin[2] - zmax) / down).max(0.0);
-    let t1 = ((origin[2] - zmin) / down).min(MAX_TRACE_M);
-    if t0 >= t1 {
-        return None;
-    }
-    let horizontal = (dir[0] * dir[0] + dir[1] * dir[1]).sqrt();
-    let dt = (terrain.march_step_m() / horizontal.max(1e-6)).min(0.05);
-    let mut above = |t: f32| {
-        let p = add(origin, scale(dir, t));
-        p[2] - terrain.surface_height_cached_m(cache, p[0], p[1])
-    };
-    let mut ta = t0;
-    if above(ta) <= 0.0 {
-        return Some(ta);
-    }
-    loop {
-        let tb = (ta + dt).min(t1);
-        if above(tb) <= 0.0 {
-            // Bisect [ta, tb]: ta above, tb below.
-            let (mut lo, mut hi) = (ta, tb);
-            for _ in 0..10 {
-                let mid = 0.5 * (lo + hi);
-                if above(mid) > 0.0 {
-                    lo = mid;
-                } else {
-                    hi = mid;
-                }
-            }
-            return Some(0.5 * (lo + hi));
-        }
-        if tb >= t1 {
-            return None;
-        }
-        ta = tb;
-    }
-}
-
-fn surface_normal(terrain: &Terrain, x: f32, y: f32) -> Vec3 {
+fn surface_normal(terrain: &Terrain, cache: &mut SurfaceCache, x: f32, y: f32) -> Vec3 {
     let eps_m = 0.004;
-    let dzdx = (terrain.surface_height_m(x + eps_m, y) - terrain.surface_height_m(x - eps_m, y))
-        / (2.0 * eps_m);
-    let dzdy = (terrain.surface_height_m(x, y + eps_m) - terrain.surface_height_m(x, y - eps_m))
-        / (2.0 * eps_m);
+    let mut h = |x, y| terrain.surface_bound_cache_m(cache, x, y);
+    let dzdx = (h(x + eps_m, y) - h(x - eps_m, y)) / (2.0 * eps_m);
+    let dzdy = (h(x, y + eps_m) - h(x, y - eps_m)) / (2.0 * eps_m);
     let n = [-dzdx, -dzdy, 1.0];
     let len = dot(n, n).sqrt();
     scale(n, 1.0 / len)

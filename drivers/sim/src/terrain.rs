@@ -9,7 +9,9 @@
 use core::fmt;
 use core::str::FromStr;
 
-use crate::rng::{lattice_noise, lattice_unit, SimRng};
+use crate::rng::{
+    floor, lattice_noise, lattice_noise_cached, lattice_noise_max, lattice_unit, NoiseCell, SimRng,
+};
 
 /// Which terrain to generate.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -155,40 +157,71 @@ impl Terrain {
 
     /// The ground (for grass: the soil under the blades).
     pub fn ground_height_m(&self, x_m: f32, y_m: f32) -> f32 {
-        let s = self.seed;
-        match self.kind {
-            TerrainKind::Pavement => {
-                0.0015 * lattice_noise(s, 1, x_m, y_m, 0.02)
-                    + 0.004 * lattice_noise(s, 2, x_m, y_m, 1.5)
-            }
-            TerrainKind::Gravel => {
-                0.011 * lattice_noise(s, 3, x_m, y_m, 0.035)
-                    + 0.006 * lattice_noise(s, 4, x_m, y_m, 0.015)
-                    + 0.004 * lattice_noise(s, 5, x_m, y_m, 1.0)
-            }
-            TerrainKind::Grass => {
-                0.008 * lattice_noise(s, 6, x_m, y_m, 0.3)
-                    + 0.003 * lattice_noise(s, 7, x_m, y_m, 0.05)
-            }
-            TerrainKind::Roots => {
-                let floor = 0.030 * lattice_noise(s, 8, x_m, y_m, 0.4)
-                    + 0.005 * lattice_noise(s, 9, x_m, y_m, 0.03);
-                floor + self.roots_m(x_m, y_m)
-            }
-            TerrainKind::SigmoidStep | TerrainKind::Ramp => {
-                self.base_height_m(x_m, y_m) + 0.001 * lattice_noise(s, 10, x_m, y_m, 0.02)
-            }
-        }
+        self.ground_with(&mut Direct, x_m, y_m)
     }
 
     /// The surface the camera's light first meets (blade tops on grass, the ground
     /// elsewhere).
     pub fn surface_height_m(&self, x_m: f32, y_m: f32) -> f32 {
-        let ground = self.ground_height_m(x_m, y_m);
+        self.surface_with(&mut Direct, x_m, y_m)
+    }
+
+    // The height functions are written once, over a `Sampler`, so the cached look-ups
+    // of the ray caster do exactly the same arithmetic as the plain ones.
+    fn ground_with<S: Sampler>(&self, n: &mut S, x_m: f32, y_m: f32) -> f32 {
+        let s = self.seed;
         match self.kind {
-            TerrainKind::Grass => ground + self.canopy_m(x_m, y_m),
+            TerrainKind::Pavement => {
+                0.0015 * n.noise(s, 1, x_m, y_m, 0.02) + 0.004 * n.noise(s, 2, x_m, y_m, 1.5)
+            }
+            TerrainKind::Gravel => {
+                0.011 * n.noise(s, 3, x_m, y_m, 0.035)
+                    + 0.006 * n.noise(s, 4, x_m, y_m, 0.015)
+                    + 0.004 * n.noise(s, 5, x_m, y_m, 1.0)
+            }
+            TerrainKind::Grass => {
+                0.008 * n.noise(s, 6, x_m, y_m, 0.3) + 0.003 * n.noise(s, 7, x_m, y_m, 0.05)
+            }
+            TerrainKind::Roots => {
+                let floor =
+                    0.030 * n.noise(s, 8, x_m, y_m, 0.4) + 0.005 * n.noise(s, 9, x_m, y_m, 0.03);
+                floor + n.roots(self, x_m, y_m)
+            }
+            TerrainKind::SigmoidStep | TerrainKind::Ramp => {
+                self.base_height_m(x_m, y_m) + 0.001 * n.noise(s, 10, x_m, y_m, 0.02)
+            }
+        }
+    }
+
+    fn surface_with<S: Sampler>(&self, n: &mut S, x_m: f32, y_m: f32) -> f32 {
+        let ground = self.ground_with(n, x_m, y_m);
+        match self.kind {
+            TerrainKind::Grass => ground + self.canopy_with(n, x_m, y_m),
             _ => ground,
         }
+    }
+
+    fn canopy_with<S: Sampler>(&self, n: &mut S, x_m: f32, y_m: f32) -> f32 {
+        match self.kind {
+            TerrainKind::Grass => {
+                CANOPY_MEAN_M
+                    + CANOPY_VAR1_M * n.noise(self.seed, 12, x_m, y_m, 0.04)
+                    + CANOPY_VAR2_M * n.noise(self.seed, 13, x_m, y_m, 0.012)
+            }
+            _ => 0.0,
+        }
+    }
+
+    fn reflectivity_with<S: Sampler>(&self, n: &mut S, x_m: f32, y_m: f32) -> f32 {
+        let (base, spread) = match self.kind {
+            TerrainKind::Pavement => (0.25, 0.05),
+            TerrainKind::Gravel => (0.40, 0.10),
+            // Vegetation reflects strongly in the near infrared.
+            TerrainKind::Grass => (0.50, 0.10),
+            TerrainKind::Roots => (0.25, 0.08),
+            TerrainKind::SigmoidStep | TerrainKind::Ramp => (0.35, 0.05),
+        };
+        base + spread * n.noise(self.seed, 11, x_m, y_m, 0.05)
     }
 
     /// Conservative bounds (min, max) of [`surface_height_m`](Self::surface_height_m)
@@ -222,15 +255,7 @@ impl Terrain {
 
     /// Near-infrared reflectivity (0..1) at a point.
     pub fn reflectivity(&self, x_m: f32, y_m: f32) -> f32 {
-        let (base, spread) = match self.kind {
-            TerrainKind::Pavement => (0.25, 0.05),
-            TerrainKind::Gravel => (0.40, 0.10),
-            // Vegetation reflects strongly in the near infrared.
-            TerrainKind::Grass => (0.50, 0.10),
-            TerrainKind::Roots => (0.25, 0.08),
-            TerrainKind::SigmoidStep | TerrainKind::Ramp => (0.35, 0.05),
-        };
-        base + spread * lattice_noise(self.seed, 11, x_m, y_m, 0.05)
+        self.reflectivity_with(&mut Direct, x_m, y_m)
     }
 
     /// How far a ray entering the surface at this point travels further before it meets
@@ -249,60 +274,270 @@ impl Terrain {
 
     /// Blade-top height above the soil (grass only; 0 elsewhere).
     pub fn canopy_m(&self, x_m: f32, y_m: f32) -> f32 {
-        match self.kind {
-            TerrainKind::Grass => {
-                CANOPY_MEAN_M
-                    + CANOPY_VAR1_M * lattice_noise(self.seed, 12, x_m, y_m, 0.04)
-                    + CANOPY_VAR2_M * lattice_noise(self.seed, 13, x_m, y_m, 0.012)
-            }
-            _ => 0.0,
-        }
+        self.canopy_with(&mut Direct, x_m, y_m)
     }
 
     /// Height of the tallest root over a point.
     fn roots_m(&self, x_m: f32, y_m: f32) -> f32 {
-        let mut cache = RootCache::default();
-        self.roots_cached_m(&mut cache, x_m, y_m)
+        let (ci, cj) = root_cell(x_m, y_m);
+        let mut best = 0.0f32;
+        for di in -1..=1 {
+            for dj in -1..=1 {
+                best = best.max(Root::at(self.seed, ci + di, cj + dj).height_m(x_m, y_m));
+            }
+        }
+        best
     }
 
-    fn roots_cached_m(&self, cache: &mut RootCache, x_m: f32, y_m: f32) -> f32 {
-        let ci = (x_m / ROOT_CELL_M).floor() as i32;
-        let cj = (y_m / ROOT_CELL_M).floor() as i32;
-        if cache.cell != Some((ci, cj)) {
+    /// [`surface_height_m`](Self::surface_height_m) with a cache that makes repeated
+    /// nearby look-ups (a ray march) cheap. Same values, bit for bit.
+    pub fn surface_height_cached_m(&self, cache: &mut SurfaceCache, x_m: f32, y_m: f32) -> f32 {
+        cache.bind(self);
+        self.surface_with(cache, x_m, y_m)
+    }
+
+    /// The same as [`surface_height_cached_m`](Self::surface_height_cached_m) for a
+    /// cache already bound to this terrain (the ray caster's inner loop).
+    pub(crate) fn surface_bound_cache_m(
+        &self,
+        cache: &mut SurfaceCache,
+        x_m: f32,
+        y_m: f32,
+    ) -> f32 {
+        self.surface_with(cache, x_m, y_m)
+    }
+
+    /// [`canopy_m`](Self::canopy_m) through a bound cache.
+    pub(crate) fn canopy_cached_m(&self, cache: &mut SurfaceCache, x_m: f32, y_m: f32) -> f32 {
+        self.canopy_with(cache, x_m, y_m)
+    }
+
+    /// [`reflectivity`](Self::reflectivity) through a bound cache.
+    pub(crate) fn reflectivity_cached(&self, cache: &mut SurfaceCache, x_m: f32, y_m: f32) -> f32 {
+        self.reflectivity_with(cache, x_m, y_m)
+    }
+
+    /// Side of the squares over which the ray caster bounds the surface from above: small
+    /// enough that the bound hugs the surface, large enough that a ray crosses few.
+    pub(crate) fn bound_tile_m(&self) -> f32 {
+        match self.kind {
+            TerrainKind::Pavement | TerrainKind::SigmoidStep | TerrainKind::Ramp => 0.1,
+            TerrainKind::Gravel => 0.035,
+            TerrainKind::Grass => 0.024,
+            // Divides ROOT_CELL_M: a tile lies in one root cell (but for its margin).
+            TerrainKind::Roots => 0.05,
+        }
+    }
+
+    /// An upper bound of [`surface_height_m`](Self::surface_height_m) at every float
+    /// point of the box `xs.0 <= x <= xs.1`, `ys.0 <= y <= ys.1`. Each noise layer is
+    /// bounded by its largest lattice value over the box ([`lattice_noise_max`]), each
+    /// root by its height at the distance of the box from its axis; the margin covers
+    /// rounding (a few ulps of centimetres).
+    pub(crate) fn upper_bound_m(
+        &self,
+        cache: &mut SurfaceCache,
+        xs: (f32, f32),
+        ys: (f32, f32),
+    ) -> f32 {
+        let s = self.seed;
+        let m = |salt: u32, scale: f32| lattice_noise_max(s, salt, xs, ys, scale);
+        let bound = match self.kind {
+            TerrainKind::Pavement => 0.0015 * m(1, 0.02) + 0.004 * m(2, 1.5),
+            TerrainKind::Gravel => 0.011 * m(3, 0.035) + 0.006 * m(4, 0.015) + 0.004 * m(5, 1.0),
+            TerrainKind::Grass => {
+                0.008 * m(6, 0.3)
+                    + 0.003 * m(7, 0.05)
+                    + CANOPY_MEAN_M
+                    + CANOPY_VAR1_M * m(12, 0.04)
+                    + CANOPY_VAR2_M * m(13, 0.012)
+            }
+            TerrainKind::Roots => {
+                let floor = 0.030 * m(8, 0.4) + 0.005 * m(9, 0.03);
+                floor + self.roots_upper_bound_m(cache, xs, ys)
+            }
+            // Both profiles rise monotonically with x.
+            TerrainKind::SigmoidStep | TerrainKind::Ramp => {
+                self.base_height_m(xs.1, 0.0) + 0.001 * m(10, 0.02)
+            }
+        };
+        bound + BOUND_MARGIN_M
+    }
+
+    fn roots_upper_bound_m(&self, cache: &mut SurfaceCache, xs: (f32, f32), ys: (f32, f32)) -> f32 {
+        // Every root a point of the box can see: the 3×3 neighbourhoods of all root
+        // cells the box's points fall in (root_cell is monotonic in x and y).
+        let (i_lo, j_lo) = root_cell(xs.0, ys.0);
+        let (i_hi, j_hi) = root_cell(xs.1, ys.1);
+        let (cx, cy) = (0.5 * (xs.0 + xs.1), 0.5 * (ys.0 + ys.1));
+        let r = 0.5 * ((xs.1 - xs.0).powi(2) + (ys.1 - ys.0).powi(2)).sqrt();
+        let mut best = 0.0f32;
+        for i in i_lo - 1..=i_hi + 1 {
+            for j in j_lo - 1..=j_hi + 1 {
+                best = best.max(
+                    cache
+                        .root_grid
+                        .get(self.seed, i, j)
+                        .max_height_near_m(cx, cy, r),
+                );
+            }
+        }
+        best
+    }
+
+    fn roots_cached_m(&self, cache: &mut SurfaceCache, x_m: f32, y_m: f32) -> f32 {
+        let (ci, cj) = root_cell(x_m, y_m);
+        if cache.roots.cell != Some((ci, cj)) {
             let mut k = 0;
             for di in -1..=1 {
                 for dj in -1..=1 {
-                    cache.roots[k] = Root::at(self.seed, ci + di, cj + dj);
+                    cache.roots.roots[k] = cache.root_grid.get(self.seed, ci + di, cj + dj);
                     k += 1;
                 }
             }
-            cache.cell = Some((ci, cj));
+            cache.roots.cell = Some((ci, cj));
         }
+        // The same fold, in the same order, as `roots_m`.
         cache
+            .roots
             .roots
             .iter()
             .fold(0.0f32, |best, r| best.max(r.height_m(x_m, y_m)))
     }
+}
 
-    /// [`surface_height_m`](Self::surface_height_m) with a cache that makes repeated
-    /// nearby look-ups (a ray march) cheap. Same values.
-    pub fn surface_height_cached_m(&self, cache: &mut SurfaceCache, x_m: f32, y_m: f32) -> f32 {
-        match self.kind {
-            TerrainKind::Roots => {
-                let s = self.seed;
-                let floor = 0.030 * lattice_noise(s, 8, x_m, y_m, 0.4)
-                    + 0.005 * lattice_noise(s, 9, x_m, y_m, 0.03);
-                floor + self.roots_cached_m(&mut cache.roots, x_m, y_m)
-            }
-            _ => self.surface_height_m(x_m, y_m),
+/// Added to every upper bound: far above the rounding of any height evaluation
+/// (≲ 1e-8 m), far below anything the camera resolves.
+const BOUND_MARGIN_M: f32 = 1e-5;
+
+fn root_cell(x_m: f32, y_m: f32) -> (i32, i32) {
+    (
+        floor(x_m / ROOT_CELL_M) as i32,
+        floor(y_m / ROOT_CELL_M) as i32,
+    )
+}
+
+/// Where the height functions get their noise and roots from.
+trait Sampler {
+    fn noise(&mut self, seed: u64, salt: u32, x_m: f32, y_m: f32, scale_m: f32) -> f32;
+    fn roots(&mut self, terrain: &Terrain, x_m: f32, y_m: f32) -> f32;
+}
+
+/// Everything computed afresh.
+struct Direct;
+
+impl Sampler for Direct {
+    #[inline]
+    fn noise(&mut self, seed: u64, salt: u32, x_m: f32, y_m: f32, scale_m: f32) -> f32 {
+        lattice_noise(seed, salt, x_m, y_m, scale_m)
+    }
+    fn roots(&mut self, terrain: &Terrain, x_m: f32, y_m: f32) -> f32 {
+        terrain.roots_m(x_m, y_m)
+    }
+}
+
+impl Sampler for SurfaceCache {
+    #[inline]
+    fn noise(&mut self, seed: u64, salt: u32, x_m: f32, y_m: f32, scale_m: f32) -> f32 {
+        match self.cells.get_mut(salt as usize) {
+            Some(cell) => lattice_noise_cached(cell, seed, salt, x_m, y_m, scale_m),
+            None => lattice_noise(seed, salt, x_m, y_m, scale_m),
+        }
+    }
+    #[inline]
+    fn roots(&mut self, terrain: &Terrain, x_m: f32, y_m: f32) -> f32 {
+        terrain.roots_cached_m(self, x_m, y_m)
+    }
+}
+
+/// Look-up cache for [`Terrain::surface_height_cached_m`] (and the ray caster's upper
+/// bounds). It remembers which terrain it was filled for and starts afresh for another.
+#[derive(Clone, Debug)]
+pub struct SurfaceCache {
+    owner: Option<(TerrainKind, u64)>,
+    /// One per noise layer, indexed by the layer's salt.
+    cells: [NoiseCell; 16],
+    roots: RootCache,
+    root_grid: RootGrid,
+    pub(crate) tiles: TileCache,
+}
+
+impl Default for SurfaceCache {
+    fn default() -> Self {
+        Self {
+            owner: None,
+            cells: [NoiseCell::default(); 16],
+            roots: RootCache::default(),
+            root_grid: RootGrid::new(),
+            tiles: TileCache::new(),
         }
     }
 }
 
-/// Look-up cache for [`Terrain::surface_height_cached_m`].
-#[derive(Clone, Debug, Default)]
-pub struct SurfaceCache {
-    roots: RootCache,
+impl SurfaceCache {
+    /// Makes the cache hold values of `terrain` only.
+    pub(crate) fn bind(&mut self, terrain: &Terrain) {
+        let owner = Some((terrain.kind, terrain.seed));
+        if self.owner != owner {
+            *self = Self {
+                owner,
+                ..Self::default()
+            };
+        }
+    }
+}
+
+/// Upper bounds of the surface over square tiles, direct-mapped by tile index (a miss
+/// only costs a recomputation; the bounds depend on the terrain alone, so they stay
+/// valid from frame to frame).
+#[derive(Clone, Debug)]
+pub(crate) struct TileCache {
+    slots: Vec<Option<((i32, i32), f32)>>,
+}
+
+const TILE_SLOTS: usize = 1 << 14;
+
+impl TileCache {
+    fn new() -> Self {
+        Self {
+            slots: vec![None; TILE_SLOTS],
+        }
+    }
+
+    pub(crate) fn slot(&mut self, i: i32, j: i32) -> &mut Option<((i32, i32), f32)> {
+        let h = (i as u32).wrapping_mul(0x9E37_79B1) ^ (j as u32).wrapping_mul(0x85EB_CA77);
+        let k = (h as usize ^ (h as usize >> 15)) & (TILE_SLOTS - 1);
+        &mut self.slots[k]
+    }
+}
+
+/// Roots by root cell, direct-mapped: each costs five hashes and a sine to make, and a
+/// ray march revisits the same few dozen.
+#[derive(Clone, Debug)]
+struct RootGrid {
+    slots: Vec<Option<((i32, i32), Root)>>,
+}
+
+const ROOT_SLOTS: usize = 1 << 10;
+
+impl RootGrid {
+    fn new() -> Self {
+        Self {
+            slots: vec![None; ROOT_SLOTS],
+        }
+    }
+
+    fn get(&mut self, seed: u64, i: i32, j: i32) -> Root {
+        let k = ((i as usize).wrapping_mul(31) ^ (j as usize)) & (ROOT_SLOTS - 1);
+        match self.slots[k] {
+            Some((key, root)) if key == (i, j) => root,
+            _ => {
+                let root = Root::at(seed, i, j);
+                self.slots[k] = Some(((i, j), root));
+                root
+            }
+        }
+    }
 }
 
 #[derive(Clone, Copy, Debug, Default)]
@@ -313,23 +548,40 @@ struct Root {
     cos: f32,
     h: f32,
     w: f32,
+    /// Box around the root, padded: outside it the height is 0 (see `height_m`).
+    x: (f32, f32),
+    y: (f32, f32),
 }
 
 impl Root {
     fn at(s: u64, i: i32, j: i32) -> Root {
         let angle = lattice_unit(s, 22, i, j) * core::f32::consts::PI;
         let (sin, cos) = angle.sin_cos();
+        let px = (i as f32 + lattice_unit(s, 20, i, j)) * ROOT_CELL_M;
+        let py = (j as f32 + lattice_unit(s, 21, i, j)) * ROOT_CELL_M;
+        let w = ROOT_MIN_W_M + (ROOT_MAX_W_M - ROOT_MIN_W_M) * lattice_unit(s, 24, i, j);
+        // Segment ± w, plus 0.1 mm: a point outside is truly farther than w + 0.1 mm
+        // from the axis, which no rounding (≲ 1e-7 m) brings back within w.
+        let rx = (ROOT_HALF_LEN_M * cos).abs() + w + 1e-4;
+        let ry = (ROOT_HALF_LEN_M * sin).abs() + w + 1e-4;
         Root {
-            px: (i as f32 + lattice_unit(s, 20, i, j)) * ROOT_CELL_M,
-            py: (j as f32 + lattice_unit(s, 21, i, j)) * ROOT_CELL_M,
+            px,
+            py,
             sin,
             cos,
             h: ROOT_MIN_H_M + (ROOT_MAX_H_M - ROOT_MIN_H_M) * lattice_unit(s, 23, i, j),
-            w: ROOT_MIN_W_M + (ROOT_MAX_W_M - ROOT_MIN_W_M) * lattice_unit(s, 24, i, j),
+            w,
+            x: (px - rx, px + rx),
+            y: (py - ry, py + ry),
         }
     }
 
     fn height_m(&self, x_m: f32, y_m: f32) -> f32 {
+        // Most points are far from most roots: answer those from the box, with the 0 the
+        // full computation would give. (Written so a NaN still takes the long way.)
+        if x_m < self.x.0 || x_m > self.x.1 || y_m < self.y.0 || y_m > self.y.1 {
+            return 0.0;
+        }
         let (dx, dy) = (x_m - self.px, y_m - self.py);
         let along = (dx * self.cos + dy * self.sin).clamp(-ROOT_HALF_LEN_M, ROOT_HALF_LEN_M);
         let ex = dx - along * self.cos;
@@ -342,6 +594,28 @@ impl Root {
         // Half-elliptic cross-section; roots taper towards their ends.
         let taper = 1.0 - 0.5 * (along / ROOT_HALF_LEN_M).abs();
         self.h * taper * (1.0 - d2 / w2).sqrt()
+    }
+
+    /// An upper bound of [`height_m`](Self::height_m) within `r` of (`cx`, `cy`): the
+    /// distance to the root's axis and along it change by at most `r` (both are
+    /// 1-Lipschitz), and the height falls with both. The 10 µm margins dwarf the
+    /// rounding of either computation (≲ 1e-8 m), which matters at the root's edge
+    /// where the height rises steeply.
+    fn max_height_near_m(&self, cx: f32, cy: f32, r: f32) -> f32 {
+        let (dx, dy) = (cx - self.px, cy - self.py);
+        let along_c = dx * self.cos + dy * self.sin;
+        let along = along_c.clamp(-ROOT_HALF_LEN_M, ROOT_HALF_LEN_M);
+        let ex = dx - along * self.cos;
+        let ey = dy - along * self.sin;
+        let d_min = (ex * ex + ey * ey).sqrt() - r - 1e-5;
+        if d_min >= self.w {
+            return 0.0;
+        }
+        let d_min = d_min.max(0.0);
+        let along_min = (along_c.abs() - r - 1e-5).clamp(0.0, ROOT_HALF_LEN_M);
+        let taper = 1.0 - 0.5 * (along_min / ROOT_HALF_LEN_M);
+        let w2 = self.w * self.w;
+        self.h * taper * (1.0 - d_min * d_min / w2).max(0.0).sqrt() + 1e-5
     }
 }
 
