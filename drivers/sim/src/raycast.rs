@@ -16,7 +16,7 @@
 
 use crate::camera::MAX_TRACE_M;
 use crate::rng::floor;
-use crate::terrain::{SurfaceCache, Terrain};
+use crate::terrain::{LegacyCache, SurfaceCache, Terrain, TerrainKind};
 
 type Vec3 = [f32; 3];
 
@@ -28,9 +28,31 @@ const TILE_PAD_M: f32 = 1e-4;
 /// the terrain's visible surface, or `None` within [`MAX_TRACE_M`]. Kept (slow) to test
 /// and benchmark [`RayCaster`] against.
 pub fn cast_ray_reference(terrain: &Terrain, origin: Vec3, dir: Vec3) -> Option<f32> {
-    march(terrain, origin, dir, |p| {
-        p[2] - terrain.surface_height_m(p[0], p[1]) > 0.0
-    })
+    ReferenceCaster::default().cast(terrain, origin, dir)
+}
+
+/// [`cast_ray_reference`] with the one cache the original caster kept from ray to ray
+/// (the roots of the last root cell), so that it also costs what it used to.
+#[derive(Clone, Debug, Default)]
+pub struct ReferenceCaster {
+    cache: LegacyCache,
+    terrain: Option<Terrain>,
+}
+
+impl ReferenceCaster {
+    /// The same as [`cast_ray_reference`].
+    pub fn cast(&mut self, terrain: &Terrain, origin: Vec3, dir: Vec3) -> Option<f32> {
+        if self.terrain != Some(*terrain) {
+            *self = Self {
+                terrain: Some(*terrain),
+                ..Self::default()
+            };
+        }
+        let cache = &mut self.cache;
+        march(terrain, origin, dir, |p| {
+            p[2] - terrain.surface_legacy_m(cache, p[0], p[1]) > 0.0
+        })
+    }
 }
 
 /// The fixed-step march and bisection, given whether a point is above the surface.
@@ -129,6 +151,27 @@ impl RayCaster {
     /// [`cast_ray_reference`] finds it.
     pub fn cast(&mut self, terrain: &Terrain, origin: Vec3, dir: Vec3) -> Option<f32> {
         self.cache.bind(terrain);
+        // One copy of the march per terrain, each with its height function inlined (a
+        // const parameter, since a closure is one type however often it is inlined).
+        const PAVEMENT: u8 = 0;
+        const GRAVEL: u8 = 1;
+        const GRASS: u8 = 2;
+        const ROOTS: u8 = 3;
+        const STEP: u8 = 4;
+        const RAMP: u8 = 5;
+        match terrain.kind() {
+            TerrainKind::Pavement => self.cast_as::<PAVEMENT>(terrain, origin, dir),
+            TerrainKind::Gravel => self.cast_as::<GRAVEL>(terrain, origin, dir),
+            TerrainKind::Grass => self.cast_as::<GRASS>(terrain, origin, dir),
+            TerrainKind::Roots => self.cast_as::<ROOTS>(terrain, origin, dir),
+            TerrainKind::SigmoidStep => self.cast_as::<STEP>(terrain, origin, dir),
+            TerrainKind::Ramp => self.cast_as::<RAMP>(terrain, origin, dir),
+        }
+    }
+
+    /// The march for `terrain`, whose kind is `TerrainKind::ALL[K]`.
+    fn cast_as<const K: u8>(&mut self, terrain: &Terrain, origin: Vec3, dir: Vec3) -> Option<f32> {
+        let kind = TerrainKind::ALL[K as usize];
         let cache = &mut self.cache;
         let side = terrain.bound_tile_m();
         let mut tile = Tile::NONE;
@@ -138,7 +181,7 @@ impl RayCaster {
             }
             // p[2] > bound ≥ height, so p[2] - height > 0 in floats too: the reference
             // would call this point above. Otherwise (or NaN) ask the surface.
-            p[2] > tile.bound_m || p[2] - terrain.surface_bound_cache_m(cache, p[0], p[1]) > 0.0
+            p[2] > tile.bound_m || p[2] - terrain.surface_of_kind_m(kind, cache, p[0], p[1]) > 0.0
         })
     }
 
@@ -150,6 +193,7 @@ impl RayCaster {
     }
 }
 
+#[inline(never)]
 fn lookup_tile(terrain: &Terrain, cache: &mut SurfaceCache, side: f32, p: Vec3) -> Tile {
     let i = floor(p[0] / side) as i32;
     let j = floor(p[1] / side) as i32;

@@ -122,7 +122,7 @@ struct NoiseSlot {
 
 /// [`lattice_noise`] through a [`NoiseCell`]: the same arithmetic on the same values, so
 /// bit for bit the same result (the cell must only ever be used with one seed and salt).
-#[inline]
+#[inline(always)]
 pub(crate) fn lattice_noise_cached(
     cell: &mut NoiseCell,
     seed: u64,
@@ -134,10 +134,18 @@ pub(crate) fn lattice_noise_cached(
     let (i, j, tu, tv) = lattice_cell(x_m, y_m, scale_m);
     let slot = &mut cell.slots[((i & 3) | ((j & 3) << 2)) as usize];
     if slot.key != Some((i, j)) {
-        slot.values = corner_values(seed, salt, i, j);
-        slot.key = Some((i, j));
+        fill_slot(slot, seed, salt, i, j);
     }
     blend(slot.values, tu, tv)
+}
+
+// Out of line: the hashes are the rare path, and keeping them out keeps the hit path
+// small enough to inline into the height functions.
+#[cold]
+#[inline(never)]
+fn fill_slot(slot: &mut NoiseSlot, seed: u64, salt: u32, i: i32, j: i32) {
+    slot.values = corner_values(seed, salt, i, j);
+    slot.key = Some((i, j));
 }
 
 /// An upper bound of `lattice_noise(seed, salt, x, y, scale_m)` over every float point

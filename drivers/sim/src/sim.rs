@@ -7,7 +7,7 @@ use crate::camera::{
     NOISE_FLOOR_AMPLITUDE, PIXELS, ROWS,
 };
 use crate::config::{ConfigError, SimConfig};
-use crate::raycast::{cast_ray_reference, RayCaster};
+use crate::raycast::{RayCaster, ReferenceCaster};
 use crate::rng::SimRng;
 use crate::terrain::{SurfaceCache, Terrain, TerrainKind};
 
@@ -242,7 +242,7 @@ pub struct Sr4000Sim {
     // Its caches (surface bounds, roots, noise cells) depend on the terrain only, so
     // they carry over from frame to frame.
     caster: RayCaster,
-    reference_caster: bool,
+    reference: Option<ReferenceCaster>,
 }
 
 impl Sr4000Sim {
@@ -272,16 +272,16 @@ impl Sr4000Sim {
             refusals_left: 0,
             scratch: Frame::new(),
             caster: RayCaster::new(),
-            reference_caster: false,
+            reference: None,
         })
     }
 
-    /// Renders with [`cast_ray_reference`](crate::raycast::cast_ray_reference) (the
-    /// slow brute-force march) instead of [`RayCaster`]: the same frames, for tests and
-    /// benchmarks that compare the two.
+    /// Renders as the simulator did before [`RayCaster`]: the brute-force march of
+    /// [`ReferenceCaster`] and uncached terrain look-ups. The same frames, at the old
+    /// cost, for tests and benchmarks that compare the two.
     #[doc(hidden)]
     pub fn set_reference_caster(&mut self, on: bool) {
-        self.reference_caster = on;
+        self.reference = on.then(ReferenceCaster::default);
     }
 
     /// Its settings.
@@ -459,17 +459,22 @@ impl Sr4000Sim {
         let terrain = self.terrain;
         for (i, ray_c) in self.rays.iter().enumerate() {
             let dir = matvec(&r_wc, *ray_c);
-            let t_hit = if self.reference_caster {
-                cast_ray_reference(&terrain, origin, dir)
-            } else {
-                self.caster.cast(&terrain, origin, dir)
+            let t_hit = match &mut self.reference {
+                Some(slow) => slow.cast(&terrain, origin, dir),
+                None => self.caster.cast(&terrain, origin, dir),
             };
             let (true_range_m, amplitude) = match t_hit {
                 Some(t_hit) => {
-                    // The same values as the plain terrain functions, from warm caches.
+                    // The same values as the plain terrain functions, from warm caches
+                    // (or, for the reference, computed afresh as they used to be).
+                    let reference = self.reference.is_some();
                     let cache = self.caster.cache(&terrain);
                     let hit = add(origin, scale(dir, t_hit));
-                    let depth = terrain.canopy_cached_m(cache, hit[0], hit[1]);
+                    let depth = if reference {
+                        terrain.canopy_m(hit[0], hit[1])
+                    } else {
+                        terrain.canopy_cached_m(cache, hit[0], hit[1])
+                    };
                     let t = t_hit + terrain.penetration_m(&mut self.noise, depth, dir[2]);
                     let p = add(origin, scale(dir, t));
                     let cos_inc = if terrain.kind() == TerrainKind::Grass {
@@ -477,9 +482,13 @@ impl Sr4000Sim {
                         // envelope.
                         self.noise.uniform_in(0.3, 1.0)
                     } else {
-                        -dot(surface_normal(&terrain, cache, p[0], p[1]), dir)
+                        -dot(surface_normal(&terrain, cache, reference, p[0], p[1]), dir)
                     };
-                    let refl = terrain.reflectivity_cached(cache, p[0], p[1]);
+                    let refl = if reference {
+                        terrain.reflectivity(p[0], p[1])
+                    } else {
+                        terrain.reflectivity_cached(cache, p[0], p[1])
+                    };
                     (
                         t,
                         camera::amplitude_model(t, cos_inc, refl, cfg.integration_time),
@@ -558,9 +567,21 @@ fn set_pixel(frame: &mut Frame, i: usize, word: u16, ray_c: Vec3, range_max: f32
     frame.z_m[i] = r * ray_c[2];
 }
 
-fn surface_normal(terrain: &Terrain, cache: &mut SurfaceCache, x: f32, y: f32) -> Vec3 {
+fn surface_normal(
+    terrain: &Terrain,
+    cache: &mut SurfaceCache,
+    uncached: bool,
+    x: f32,
+    y: f32,
+) -> Vec3 {
     let eps_m = 0.004;
-    let mut h = |x, y| terrain.surface_bound_cache_m(cache, x, y);
+    let mut h = |x, y| {
+        if uncached {
+            terrain.surface_height_m(x, y)
+        } else {
+            terrain.surface_bound_cache_m(cache, x, y)
+        }
+    };
     let dzdx = (h(x + eps_m, y) - h(x - eps_m, y)) / (2.0 * eps_m);
     let dzdy = (h(x, y + eps_m) - h(x, y - eps_m)) / (2.0 * eps_m);
     let n = [-dzdx, -dzdy, 1.0];

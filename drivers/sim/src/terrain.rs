@@ -169,8 +169,15 @@ impl Terrain {
     // The height functions are written once, over a `Sampler`, so the cached look-ups
     // of the ray caster do exactly the same arithmetic as the plain ones.
     fn ground_with<S: Sampler>(&self, n: &mut S, x_m: f32, y_m: f32) -> f32 {
+        self.ground_as(self.kind, n, x_m, y_m)
+    }
+
+    // `kind` is always `self.kind`; passed in so that a caller that matched on the kind
+    // gets a copy specialised to it (the ray caster's inner loop).
+    #[inline(always)]
+    fn ground_as<S: Sampler>(&self, kind: TerrainKind, n: &mut S, x_m: f32, y_m: f32) -> f32 {
         let s = self.seed;
-        match self.kind {
+        match kind {
             TerrainKind::Pavement => {
                 0.0015 * n.noise(s, 1, x_m, y_m, 0.02) + 0.004 * n.noise(s, 2, x_m, y_m, 1.5)
             }
@@ -194,15 +201,25 @@ impl Terrain {
     }
 
     fn surface_with<S: Sampler>(&self, n: &mut S, x_m: f32, y_m: f32) -> f32 {
-        let ground = self.ground_with(n, x_m, y_m);
-        match self.kind {
-            TerrainKind::Grass => ground + self.canopy_with(n, x_m, y_m),
+        self.surface_as(self.kind, n, x_m, y_m)
+    }
+
+    #[inline(always)]
+    fn surface_as<S: Sampler>(&self, kind: TerrainKind, n: &mut S, x_m: f32, y_m: f32) -> f32 {
+        let ground = self.ground_as(kind, n, x_m, y_m);
+        match kind {
+            TerrainKind::Grass => ground + self.canopy_as(kind, n, x_m, y_m),
             _ => ground,
         }
     }
 
     fn canopy_with<S: Sampler>(&self, n: &mut S, x_m: f32, y_m: f32) -> f32 {
-        match self.kind {
+        self.canopy_as(self.kind, n, x_m, y_m)
+    }
+
+    #[inline(always)]
+    fn canopy_as<S: Sampler>(&self, kind: TerrainKind, n: &mut S, x_m: f32, y_m: f32) -> f32 {
+        match kind {
             TerrainKind::Grass => {
                 CANOPY_MEAN_M
                     + CANOPY_VAR1_M * n.noise(self.seed, 12, x_m, y_m, 0.04)
@@ -307,6 +324,27 @@ impl Terrain {
         self.surface_with(cache, x_m, y_m)
     }
 
+    /// [`surface_bound_cache_m`](Self::surface_bound_cache_m) for `kind` ==
+    /// `self.kind()`, inlined: called with a constant kind it compiles to that terrain's
+    /// height function alone.
+    #[inline(always)]
+    pub(crate) fn surface_of_kind_m(
+        &self,
+        kind: TerrainKind,
+        cache: &mut SurfaceCache,
+        x_m: f32,
+        y_m: f32,
+    ) -> f32 {
+        debug_assert_eq!(kind, self.kind);
+        self.surface_as(kind, cache, x_m, y_m)
+    }
+
+    /// The surface as the original ray caster computed it (roots cached per root cell,
+    /// noise hashed afresh): the same values, at the old cost, for the reference caster.
+    pub(crate) fn surface_legacy_m(&self, cache: &mut LegacyCache, x_m: f32, y_m: f32) -> f32 {
+        self.surface_with(cache, x_m, y_m)
+    }
+
     /// [`canopy_m`](Self::canopy_m) through a bound cache.
     pub(crate) fn canopy_cached_m(&self, cache: &mut SurfaceCache, x_m: f32, y_m: f32) -> f32 {
         self.canopy_with(cache, x_m, y_m)
@@ -385,6 +423,25 @@ impl Terrain {
         best
     }
 
+    fn roots_legacy_m(&self, cache: &mut RootCache, x_m: f32, y_m: f32) -> f32 {
+        let (ci, cj) = root_cell(x_m, y_m);
+        if cache.cell != Some((ci, cj)) {
+            let mut k = 0;
+            for di in -1..=1 {
+                for dj in -1..=1 {
+                    cache.roots[k] = Root::at(self.seed, ci + di, cj + dj);
+                    k += 1;
+                }
+            }
+            cache.cell = Some((ci, cj));
+        }
+        cache
+            .roots
+            .iter()
+            .fold(0.0f32, |best, r| best.max(r.height_m(x_m, y_m)))
+    }
+
+    #[inline(always)]
     fn roots_cached_m(&self, cache: &mut SurfaceCache, x_m: f32, y_m: f32) -> f32 {
         let (ci, cj) = root_cell(x_m, y_m);
         if cache.roots.cell != Some((ci, cj)) {
@@ -436,15 +493,31 @@ impl Sampler for Direct {
     }
 }
 
-impl Sampler for SurfaceCache {
+/// What the original ray caster cached: the roots of one root cell.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct LegacyCache {
+    roots: RootCache,
+}
+
+impl Sampler for LegacyCache {
     #[inline]
+    fn noise(&mut self, seed: u64, salt: u32, x_m: f32, y_m: f32, scale_m: f32) -> f32 {
+        lattice_noise(seed, salt, x_m, y_m, scale_m)
+    }
+    fn roots(&mut self, terrain: &Terrain, x_m: f32, y_m: f32) -> f32 {
+        terrain.roots_legacy_m(&mut self.roots, x_m, y_m)
+    }
+}
+
+impl Sampler for SurfaceCache {
+    #[inline(always)]
     fn noise(&mut self, seed: u64, salt: u32, x_m: f32, y_m: f32, scale_m: f32) -> f32 {
         match self.cells.get_mut(salt as usize) {
             Some(cell) => lattice_noise_cached(cell, seed, salt, x_m, y_m, scale_m),
             None => lattice_noise(seed, salt, x_m, y_m, scale_m),
         }
     }
-    #[inline]
+    #[inline(always)]
     fn roots(&mut self, terrain: &Terrain, x_m: f32, y_m: f32) -> f32 {
         terrain.roots_cached_m(self, x_m, y_m)
     }
