@@ -840,18 +840,21 @@ pub unsafe extern "C" fn ri_grid_ingest(
         non_null(&[x.is_null(), y.is_null(), z.is_null(), out_stats.is_null()])?;
         // SAFETY: the caller's contract.
         let grid = unsafe { grid_mut(grid) }?;
-        let len = strided_len(n, stride_bytes)?;
-        // SAFETY: non-NULL, readable for `len` bytes (the caller's contract), `u8`
-        // needs no alignment, and `len <= isize::MAX`. Shared borrows of the same
-        // memory (x, y, z inside one interleaved buffer) are fine.
-        let (xs, ys, zs) = unsafe {
-            (
-                core::slice::from_raw_parts(x.cast::<u8>(), len),
-                core::slice::from_raw_parts(y.cast::<u8>(), len),
-                core::slice::from_raw_parts(z.cast::<u8>(), len),
-            )
+        strided_len(n, stride_bytes)?;
+        if stride_bytes < size_of::<f32>() {
+            return Err(ri_status::StrideTooSmall);
+        }
+        // Each float is read on its own, unaligned, straight from the caller's pointer.
+        // No slice is formed over the records: the padding between the floats (e.g. of
+        // a C struct, often uninitialised) is never borrowed, let alone read, and
+        // packed records at any address work.
+        let read = |p: *const f32, i: usize| {
+            // SAFETY: `i < n`, so the 4 bytes at `i * stride_bytes` lie within the
+            // `strided_len(n, stride_bytes) <= isize::MAX` bytes that the caller's
+            // contract makes readable from `p` (and the offset cannot overflow).
+            unsafe { p.byte_add(i * stride_bytes).read_unaligned() }
         };
-        let stats = grid.ingest_strided(xs, ys, zs, n, stride_bytes)?;
+        let stats = grid.ingest_points((0..n).map(|i| [read(x, i), read(y, i), read(z, i)]));
         // SAFETY: checked non-NULL; the caller's contract.
         unsafe { put(out_stats, stats.into()) };
         Ok(())
@@ -902,7 +905,7 @@ pub unsafe extern "C" fn ri_grid_cell(
 ///
 /// # Safety
 /// As those functions.
-unsafe fn copy_out<T>(
+unsafe fn copy_out<T: Copy + Default>(
     grid: *const ri_grid,
     out: *mut T,
     out_len: usize,
@@ -919,9 +922,17 @@ unsafe fn copy_out<T>(
         if out_len < needed {
             return Err(ri_status::BufferTooSmall);
         }
-        // SAFETY: `out` holds `out_len >= needed` elements (the caller's contract);
-        // `needed` elements of a live grid's size fit `isize`. Only `needed` are
-        // borrowed, so a buffer with a generous `out_len` is never over-borrowed.
+        // The caller's buffer may be uninitialised (malloc, the stack), and a slice
+        // must hold initialised values: fill the `needed` elements the core is about
+        // to overwrite anyway through raw writes first (this compiles to a memset).
+        for i in 0..needed {
+            // SAFETY: `i < needed <= out_len` elements the caller made writable.
+            unsafe { out.add(i).write(T::default()) };
+        }
+        // SAFETY: `out` holds `out_len >= needed` elements (the caller's contract),
+        // initialised above; `needed` elements of a live grid's size fit `isize`. Only
+        // `needed` are borrowed, so a buffer with a generous `out_len` is never
+        // over-borrowed.
         let slice = unsafe { core::slice::from_raw_parts_mut(out, needed) };
         write(grid, slice)?;
         Ok(())
@@ -1268,12 +1279,27 @@ pub unsafe extern "C" fn ri_grid_roughest(
         non_null(&[out.is_null(), out_written.is_null()])?;
         // SAFETY: the caller's contract.
         let grid = unsafe { grid_ref(grid) }?;
-        // SAFETY: `out` holds `out_len` writable elements (the caller's contract);
-        // `ri_rough_cell` has `RoughCell`'s layout (checked at compile time above) and
-        // every bit pattern the core writes is a valid value of it.
-        let cells =
-            unsafe { core::slice::from_raw_parts_mut(out.cast::<ri_core::RoughCell>(), out_len) };
-        let written = grid.roughest_into(cells);
+        // The core fills exactly `min(out_len, valid cells)` entries; only those are
+        // borrowed. `out` may be uninitialised (and, for `out_len` 0, any non-NULL
+        // pointer), while a slice must hold initialised values: those entries are
+        // set through raw writes first, and nothing past them is touched.
+        let valid = grid
+            .states()
+            .filter(|s| matches!(s, CellState::Valid { .. }))
+            .count();
+        let len = out_len.min(valid);
+        let out = out.cast::<ri_core::RoughCell>();
+        let written = if len == 0 {
+            0
+        } else {
+            for i in 0..len {
+                // SAFETY: `i < len <= out_len` elements the caller made writable;
+                // `ri_rough_cell` has `RoughCell`'s layout (checked at compile time).
+                unsafe { out.add(i).write(ri_core::RoughCell::default()) };
+            }
+            // SAFETY: as above, and the `len` elements are initialised.
+            grid.roughest_into(unsafe { core::slice::from_raw_parts_mut(out, len) })
+        };
         // SAFETY: checked non-NULL; the caller's contract.
         unsafe { put(out_written, written) };
         Ok(())

@@ -3,6 +3,7 @@
 
 use super::*;
 use core::ffi::CStr;
+use core::mem::MaybeUninit;
 use core::ptr::{null, null_mut};
 
 /// Aligned scratch memory for `ri_grid_init` (a `Vec` of 16-byte blocks).
@@ -10,8 +11,10 @@ use core::ptr::{null, null_mut};
 #[derive(Clone, Copy)]
 struct Block([u8; 16]);
 
-fn scratch(bytes: usize) -> Vec<Block> {
-    vec![Block([0xA5; 16]); bytes.div_ceil(16) + 1]
+/// Filled with a pattern, but typed `MaybeUninit`: once a grid lives in it, its bytes
+/// (the handle's padding, say) are no longer all initialised `u8`s.
+fn scratch(bytes: usize) -> Vec<MaybeUninit<Block>> {
+    vec![MaybeUninit::new(Block([0xA5; 16])); bytes.div_ceil(16) + 1]
 }
 
 fn new_grid(cols: u32, rows: u32, config: &ri_config, origin: [f32; 2]) -> *mut ri_grid {
@@ -103,7 +106,7 @@ fn init_checks_every_argument_and_writes_only_on_success() {
     let size = unsafe { ri_grid_storage_size(4, 3) };
     let mut mem = scratch(size);
     let base = mem.as_mut_ptr().cast::<u8>();
-    let sentinel = 0x1234 as *mut ri_grid;
+    let sentinel = ptr::without_provenance_mut::<ri_grid>(0x1234);
     let mut g = sentinel;
     let init = |p: *mut u8, size: usize, cols, cfg: *const ri_config, out: *mut *mut ri_grid| unsafe {
         ri_grid_init(p.cast(), size, cols, 3, cfg, 0.0, -0.3, out)
@@ -146,7 +149,7 @@ fn init_checks_every_argument_and_writes_only_on_success() {
 #[test]
 fn handles_that_are_not_grids_are_refused() {
     let mut zero = scratch(256);
-    zero.iter_mut().for_each(|b| b.0 = [0; 16]);
+    zero.fill(MaybeUninit::new(Block([0; 16])));
     let p = zero.as_mut_ptr().cast::<ri_grid>();
     assert_eq!(unsafe { ri_grid_clear(p) }, ri_status::InvalidGrid);
     let misaligned = unsafe { p.cast::<u8>().add(4) }.cast::<ri_grid>();
@@ -317,9 +320,13 @@ fn num(v: &serde_json::Value) -> f32 {
 
 #[test]
 fn golden_vectors_through_the_c_abi() {
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../tests/golden/vectors.json");
-    let doc: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+    // Compiled in rather than read at run time, so that the test also runs under Miri,
+    // whose isolation forbids opening files.
+    let doc: serde_json::Value = serde_json::from_str(include_str!(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../tests/golden/vectors.json"
+    )))
+    .unwrap();
     let tol = &doc["tolerance"];
     let (ri_rel, std_rel, mean_abs) = (
         tol["ri_rel"].as_f64().unwrap(),
@@ -437,4 +444,229 @@ fn golden_vectors_through_the_c_abi() {
             }
         }
     }
+}
+
+/// A PCL-style record whose padding C never initialises (stride 16).
+#[repr(C)]
+#[derive(Clone, Copy)]
+struct PaddedPoint {
+    x: f32,
+    y: f32,
+    z: f32,
+    pad: core::mem::MaybeUninit<u32>,
+}
+
+/// `per_cell` points in each cell of a 4 × 3 grid of 0.2 m cells with origin
+/// (0, -0.3), a few millimetres of relief each (identity transforms).
+fn cell_points(per_cell: u32) -> Vec<[f32; 3]> {
+    let mut pts = Vec::new();
+    for row in 0..3 {
+        for col in 0..4 {
+            for k in 0..per_cell {
+                let f = k as f32 / per_cell as f32;
+                pts.push([
+                    0.2 * col as f32 + 0.02 + 0.16 * f,
+                    -0.3 + 0.2 * row as f32 + 0.1,
+                    0.001 * ((k * 7 + col * 3 + row) % 5) as f32 * (1 + col) as f32,
+                ]);
+            }
+        }
+    }
+    pts
+}
+
+/// How C calls ri: the storage (malloc), every read-out buffer and every
+/// out-parameter (stack) may be uninitialised, and point records may have
+/// uninitialised padding or be packed at odd addresses. ri must write them through
+/// raw pointers and never read, or borrow as initialised, bytes it has not written.
+/// This is the test Miri is here for (`make test-miri`).
+#[test]
+fn c_callers_memory_may_be_uninitialised() {
+    let (cols, rows) = (4_u32, 3_u32);
+    let cells = (cols * rows) as usize;
+    let c = ri_config {
+        min_points: 3,
+        ..unsafe { ri_config_default() }
+    };
+    let size = unsafe { ri_grid_storage_size(cols, rows) };
+    // Capacity beyond `len` is uninitialised, and `Vec::as_mut_ptr` creates no
+    // reference that could invalidate the handle later.
+    let mut storage: Vec<Block> = Vec::with_capacity(size.div_ceil(16));
+    let mut out_grid = MaybeUninit::<*mut ri_grid>::uninit();
+    let s = unsafe {
+        ri_grid_init(
+            storage.as_mut_ptr().cast(),
+            size,
+            cols,
+            rows,
+            &c,
+            0.0,
+            -0.3,
+            out_grid.as_mut_ptr(),
+        )
+    };
+    assert_eq!(s, ri_status::Ok);
+    let g = unsafe { out_grid.assume_init() };
+    let heap = new_grid(cols, rows, &c, [0.0, -0.3]);
+
+    unsafe {
+        // A proper rigid matrix (translation only) through both matrix setters.
+        let mut m = [0.0_f32; 16];
+        (m[0], m[5], m[10], m[15]) = (1.0, 1.0, 1.0, 1.0);
+        assert_eq!(ri_grid_set_extrinsics_matrix(g, m.as_ptr()), ri_status::Ok);
+        assert_eq!(ri_grid_set_pose_matrix(heap, m.as_ptr()), ri_status::Ok);
+
+        // Padded records, stride 16: the padding is never touched.
+        let padded: Vec<PaddedPoint> = cell_points(4)
+            .into_iter()
+            .map(|[x, y, z]| PaddedPoint {
+                x,
+                y,
+                z,
+                pad: MaybeUninit::uninit(),
+            })
+            .collect();
+        let p = padded.as_ptr();
+        let mut st = MaybeUninit::<ri_ingest_stats>::uninit();
+        let s = ri_grid_ingest(
+            g,
+            ptr::addr_of!((*p).x),
+            ptr::addr_of!((*p).y),
+            ptr::addr_of!((*p).z),
+            padded.len(),
+            size_of::<PaddedPoint>(),
+            st.as_mut_ptr(),
+        );
+        assert_eq!(s, ri_status::Ok);
+        let st = st.assume_init();
+        assert_eq!((st.points_in, st.accepted), (48, 48));
+
+        // Packed 13-byte records one byte into a buffer: every float is misaligned.
+        let pts = cell_points(3);
+        let mut packed = vec![0_u8; 1 + 13 * pts.len()];
+        for (i, q) in pts.iter().enumerate() {
+            for (j, v) in q.iter().enumerate() {
+                let at = 1 + 13 * i + 4 * j;
+                packed[at..at + 4].copy_from_slice(&v.to_ne_bytes());
+            }
+        }
+        let b = packed.as_ptr().add(1);
+        let mut st = MaybeUninit::<ri_ingest_stats>::uninit();
+        let s = ri_grid_ingest(
+            heap,
+            b.cast(),
+            b.add(4).cast(),
+            b.add(8).cast(),
+            pts.len(),
+            13,
+            st.as_mut_ptr(),
+        );
+        assert_eq!(s, ri_status::Ok);
+        assert_eq!(st.assume_init().accepted, 36);
+
+        // Every read-out into uninitialised buffers, one element larger than needed.
+        let mut needed = MaybeUninit::<usize>::uninit();
+        let mut f = Box::<[f32]>::new_uninit_slice(cells + 1);
+        for copy in [ri_grid_copy_ri, ri_grid_copy_mean_m, ri_grid_copy_std_m] {
+            let s = copy(g, f.as_mut_ptr().cast(), f.len(), needed.as_mut_ptr());
+            assert_eq!((s, needed.assume_init()), (ri_status::Ok, cells));
+            assert!(f[..cells].iter().all(|v| v.assume_init().is_finite()));
+        }
+        let mut u = Box::<[u32]>::new_uninit_slice(cells + 1);
+        let s = ri_grid_copy_counts(g, u.as_mut_ptr().cast(), u.len(), needed.as_mut_ptr());
+        assert_eq!(s, ri_status::Ok);
+        assert!(u[..cells].iter().all(|v| v.assume_init() == 4));
+        let mut b = Box::<[u8]>::new_uninit_slice(cells + 1);
+        let s = ri_grid_copy_states(g, b.as_mut_ptr().cast(), b.len(), needed.as_mut_ptr());
+        assert_eq!(s, ri_status::Ok);
+        assert!(b[..cells].iter().all(|v| v.assume_init() == 2));
+        // Asking for the size with a dummy pointer and length 0.
+        let mut dummy = MaybeUninit::<f32>::uninit();
+        let s = ri_grid_copy_ri(heap, dummy.as_mut_ptr(), 0, needed.as_mut_ptr());
+        assert_eq!(
+            (s, needed.assume_init()),
+            (ri_status::BufferTooSmall, cells)
+        );
+
+        // The roughest cells into a buffer larger than the number of valid cells:
+        // only the written prefix is initialised.
+        let mut rough = Box::<[ri_rough_cell]>::new_uninit_slice(cells + 4);
+        let mut written = MaybeUninit::<usize>::uninit();
+        let s = ri_grid_roughest(
+            g,
+            rough.as_mut_ptr().cast(),
+            rough.len(),
+            written.as_mut_ptr(),
+        );
+        assert_eq!((s, written.assume_init()), (ri_status::Ok, cells));
+        let top: Vec<ri_rough_cell> = rough[..cells].iter().map(|r| r.assume_init()).collect();
+        assert!(top.windows(2).all(|w| w[0].ri >= w[1].ri));
+        let s = ri_grid_roughest(g, rough.as_mut_ptr().cast(), 2, written.as_mut_ptr());
+        assert_eq!((s, written.assume_init()), (ri_status::Ok, 2));
+        assert_eq!(rough[0].assume_init(), top[0]);
+        // Length 0: a dangling pointer is enough (nothing is borrowed or written).
+        let s = ri_grid_roughest(g, NonNull::dangling().as_ptr(), 0, written.as_mut_ptr());
+        assert_eq!((s, written.assume_init()), (ri_status::Ok, 0));
+
+        // The scalar out-parameters.
+        let mut cell = MaybeUninit::<ri_cell>::uninit();
+        assert_eq!(ri_grid_cell(g, 1, 1, cell.as_mut_ptr()), ri_status::Ok);
+        assert_eq!(cell.assume_init().state, ri_cell_state::Valid);
+        let mut x = MaybeUninit::<f32>::uninit();
+        assert_eq!(
+            ri_grid_step_height_m(g, 1, 1, 0.95, x.as_mut_ptr()),
+            ri_status::Ok
+        );
+        assert!(x.assume_init() > 0.0);
+        assert_eq!(
+            ri_grid_ri_upper_bound(g, 1, 1, 0.95, x.as_mut_ptr()),
+            ri_status::Ok
+        );
+        assert!(x.assume_init() >= cell.assume_init().ri);
+        let mut sum = MaybeUninit::<ri_summary>::uninit();
+        assert_eq!(ri_grid_summary(heap, sum.as_mut_ptr()), ri_status::Ok);
+        assert_eq!(sum.assume_init().valid, cells as u32);
+        let mut geo = MaybeUninit::<ri_geometry>::uninit();
+        assert_eq!(ri_grid_geometry(g, geo.as_mut_ptr()), ri_status::Ok);
+        assert_eq!(
+            (geo.assume_init().cols, geo.assume_init().rows),
+            (cols, rows)
+        );
+        let mut cfg = MaybeUninit::<ri_config>::uninit();
+        assert_eq!(ri_grid_get_config(g, cfg.as_mut_ptr()), ri_status::Ok);
+        assert_eq!(cfg.assume_init(), c);
+        assert_eq!(ri_grid_set_config(g, &c), ri_status::Ok);
+
+        // Merging between a caller-memory grid and a heap grid, both ways.
+        let mut overflowed = MaybeUninit::<u32>::uninit();
+        assert_eq!(
+            ri_grid_merge(g, heap, overflowed.as_mut_ptr()),
+            ri_status::Ok
+        );
+        assert_eq!(overflowed.assume_init(), 0);
+        assert_eq!(
+            ri_grid_merge(heap, g, overflowed.as_mut_ptr()),
+            ri_status::Ok
+        );
+        assert_eq!(ri_grid_cell(heap, 2, 1, cell.as_mut_ptr()), ri_status::Ok);
+        assert_eq!(cell.assume_init().count, 4 + 3 + 3);
+
+        // Rolling the map: scroll and follow move cells within the caller's memory.
+        assert_eq!(ri_grid_scroll(g, 1, -1), ri_status::Ok);
+        let (mut dc, mut dr) = (MaybeUninit::<i32>::uninit(), MaybeUninit::<i32>::uninit());
+        assert_eq!(
+            ri_grid_follow(g, 5.0, 5.0, dc.as_mut_ptr(), dr.as_mut_ptr()),
+            ri_status::Ok
+        );
+        assert!(dc.assume_init() != 0 && dr.assume_init() != 0);
+        assert_eq!(ri_grid_clear(g), ri_status::Ok);
+
+        // Freeing: the heap grid goes back to the allocator (Miri checks the layout
+        // and reports leaks); the caller-memory grid is left alone and stays usable.
+        ri_grid_free(heap);
+        ri_grid_free(g);
+        assert_eq!(ri_grid_summary(g, sum.as_mut_ptr()), ri_status::Ok);
+        assert_eq!(sum.assume_init().empty, cells as u32);
+    }
+    drop(storage);
 }
