@@ -109,9 +109,23 @@ pub fn lattice_noise(seed: u64, salt: u32, x_m: f32, y_m: f32, scale_m: f32) -> 
 /// (direct-mapped by the cell's index mod 4 in each direction, so neighbouring cells do
 /// not evict each other): a ray march and its neighbours look up the same cells many
 /// times, and the hashes are most of the cost of the noise.
-#[derive(Clone, Copy, Debug, Default)]
+#[derive(Clone, Copy, Debug)]
 pub(crate) struct NoiseCell {
     slots: [NoiseSlot; 16],
+    /// floor(u), floor(v) of the last look-up and its slot: the next look-up is most
+    /// often in the same cell, which `last.0 <= u < last.0 + 1` (and for v) proves
+    /// without a floor.
+    last: (f32, f32, usize),
+}
+
+impl Default for NoiseCell {
+    fn default() -> Self {
+        Self {
+            slots: [NoiseSlot::default(); 16],
+            // NaN: no point is in this cell.
+            last: (f32::NAN, f32::NAN, 0),
+        }
+    }
 }
 
 #[derive(Clone, Copy, Debug, Default)]
@@ -131,12 +145,25 @@ pub(crate) fn lattice_noise_cached(
     y_m: f32,
     scale_m: f32,
 ) -> f32 {
-    let (i, j, tu, tv) = lattice_cell(x_m, y_m, scale_m);
-    let slot = &mut cell.slots[((i & 3) | ((j & 3) << 2)) as usize];
+    let u = x_m / scale_m;
+    let v = y_m / scale_m;
+    let (fu, fv, k) = cell.last;
+    // fu is an integer below 2^24 here, so fu + 1 is exact and floor(u) == fu.
+    if u >= fu && u < fu + 1.0 && v >= fv && v < fv + 1.0 {
+        return blend(cell.slots[k].values, fade(u - fu), fade(v - fv));
+    }
+    let fu = floor(u);
+    let fv = floor(v);
+    let (i, j) = (fu as i32, fv as i32);
+    let k = ((i & 3) | ((j & 3) << 2)) as usize;
+    let slot = &mut cell.slots[k];
     if slot.key != Some((i, j)) {
         fill_slot(slot, seed, salt, i, j);
     }
-    blend(slot.values, tu, tv)
+    if fu.abs() < 16_777_216.0 && fv.abs() < 16_777_216.0 {
+        cell.last = (fu, fv, k);
+    }
+    blend(slot.values, fade(u - fu), fade(v - fv))
 }
 
 // Out of line: the hashes are the rare path, and keeping them out keeps the hit path
@@ -207,14 +234,17 @@ fn blend([a, b, c, d]: [f32; 4], tu: f32, tv: f32) -> f32 {
 /// rounding instruction, and `floorf` was a tenth of the simulator's time.
 #[inline(always)]
 pub(crate) fn floor(x: f32) -> f32 {
-    // Below 2^23 in magnitude a float may have a fraction; from there on it is an
-    // integer (or not finite) and is its own floor. Zero keeps its sign that way too.
+    // Below 2^23 in magnitude, adding ±2^23 (same sign) leaves no fraction bits, so
+    // (x + c) - c is x rounded to an integer, exactly; one step down if that rounded up.
+    // From 2^23 on a float is an integer (or not finite) and its own floor; zero keeps
+    // its sign that way too.
     if x.abs() < 8_388_608.0 && x != 0.0 {
-        let t = x as i32 as f32; // rounds towards zero, exactly
-        if t > x {
-            t - 1.0
+        let c = 8_388_608.0f32.copysign(x);
+        let r = (x + c) - c;
+        if r > x {
+            r - 1.0
         } else {
-            t
+            r
         }
     } else {
         x

@@ -443,23 +443,70 @@ impl Terrain {
 
     #[inline(always)]
     fn roots_cached_m(&self, cache: &mut SurfaceCache, x_m: f32, y_m: f32) -> f32 {
-        let (ci, cj) = root_cell(x_m, y_m);
-        if cache.roots.cell != Some((ci, cj)) {
-            let mut k = 0;
-            for di in -1..=1 {
-                for dj in -1..=1 {
-                    cache.roots.roots[k] = cache.root_grid.get(self.seed, ci + di, cj + dj);
-                    k += 1;
-                }
-            }
-            cache.roots.cell = Some((ci, cj));
+        let u = x_m / ROOT_CELL_M;
+        let v = y_m / ROOT_CELL_M;
+        let c = &cache.cell_roots;
+        // Same cell as last time (then floor(u) == c.fu: no floor needed)?
+        if !(u >= c.fu && u < c.fu + 1.0 && v >= c.fv && v < c.fv + 1.0) {
+            self.load_cell_roots(cache, u, v);
         }
-        // The same fold, in the same order, as `roots_m`.
-        cache
-            .roots
-            .roots
+        // The same maximum as `roots_m`: the roots left out are 0 here, and the maximum
+        // of non-negative heights does not depend on their order.
+        let c = &cache.cell_roots;
+        c.roots[..c.n]
             .iter()
             .fold(0.0f32, |best, r| best.max(r.height_m(x_m, y_m)))
+    }
+
+    /// Keeps, of the 3×3 roots around the root cell of (u, v) · ROOT_CELL_M, those whose
+    /// box meets the cell (padded for the rounding of x / ROOT_CELL_M): the others are 0
+    /// at every point of the cell.
+    #[cold]
+    #[inline(never)]
+    fn load_cell_roots(&self, cache: &mut SurfaceCache, u: f32, v: f32) {
+        let (fu, fv) = (floor(u), floor(v));
+        let (ci, cj) = (fu as i32, fv as i32);
+        let (x0, y0) = (fu * ROOT_CELL_M, fv * ROOT_CELL_M);
+        let pad = 1e-4 + 1e-6 * (x0.abs() + y0.abs());
+        let (x_lo, x_hi) = (x0 - pad, x0 + ROOT_CELL_M + pad);
+        let (y_lo, y_hi) = (y0 - pad, y0 + ROOT_CELL_M + pad);
+        let mut c = CellRoots::default();
+        for di in -1..=1 {
+            for dj in -1..=1 {
+                let r = cache.root_grid.get(self.seed, ci + di, cj + dj);
+                if r.x.1 >= x_lo && r.x.0 <= x_hi && r.y.1 >= y_lo && r.y.0 <= y_hi {
+                    c.roots[c.n] = r;
+                    c.n += 1;
+                }
+            }
+        }
+        // Only reuse the cell while fu + 1 is exact (and the pad covers the rounding).
+        if fu.abs() < 1e6 && fv.abs() < 1e6 {
+            c.fu = fu;
+            c.fv = fv;
+        }
+        cache.cell_roots = c;
+    }
+}
+
+/// The roots that can reach into one root cell, for [`Terrain::roots_cached_m`].
+#[derive(Clone, Copy, Debug)]
+struct CellRoots {
+    /// floor(x / ROOT_CELL_M), floor(y / ROOT_CELL_M) of the cell (NaN: none).
+    fu: f32,
+    fv: f32,
+    roots: [Root; 9],
+    n: usize,
+}
+
+impl Default for CellRoots {
+    fn default() -> Self {
+        Self {
+            fu: f32::NAN,
+            fv: f32::NAN,
+            roots: [Root::default(); 9],
+            n: 0,
+        }
     }
 }
 
@@ -530,7 +577,7 @@ pub struct SurfaceCache {
     owner: Option<(TerrainKind, u64)>,
     /// One per noise layer, indexed by the layer's salt.
     cells: [NoiseCell; 16],
-    roots: RootCache,
+    cell_roots: CellRoots,
     root_grid: RootGrid,
     pub(crate) tiles: TileCache,
 }
@@ -540,7 +587,7 @@ impl Default for SurfaceCache {
         Self {
             owner: None,
             cells: [NoiseCell::default(); 16],
-            roots: RootCache::default(),
+            cell_roots: CellRoots::default(),
             root_grid: RootGrid::new(),
             tiles: TileCache::new(),
         }
