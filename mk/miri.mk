@@ -27,7 +27,7 @@ setup-miri:
 	@host=$$(rustc -vV | sed -n 's/^host: //p'); \
 	toolchains=$$(rustup toolchain list); \
 	if ! grep -Eq "^$(MIRI_TOOLCHAIN)-$$host( |$$)" <<<"$$toolchains"; then \
-	  rustup toolchain install $(MIRI_TOOLCHAIN) --profile minimal --component miri,rust-src; \
+	  rustup toolchain install $(MIRI_TOOLCHAIN) --profile minimal --allow-downgrade --component miri,rust-src; \
 	fi; \
 	installed=$$(rustup component list --installed --toolchain $(MIRI_TOOLCHAIN)); \
 	grep -q '^miri' <<<"$$installed" || rustup component add --toolchain $(MIRI_TOOLCHAIN) miri; \
