@@ -106,12 +106,12 @@ pub fn lattice_noise(seed: u64, salt: u32, x_m: f32, y_m: f32, scale_m: f32) -> 
 }
 
 /// The four lattice values of the last lattice cells one noise layer was evaluated in
-/// (direct-mapped by the cell's index mod 4 in each direction, so neighbouring cells do
+/// (direct-mapped by the cell's index mod 8 in each direction, so neighbouring cells do
 /// not evict each other): a ray march and its neighbours look up the same cells many
 /// times, and the hashes are most of the cost of the noise.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct NoiseCell {
-    slots: [NoiseSlot; 16],
+    slots: [NoiseSlot; 64],
     /// floor(u), floor(v) of the last look-up and its slot: the next look-up is most
     /// often in the same cell, which `last.0 <= u < last.0 + 1` (and for v) proves
     /// without a floor.
@@ -121,7 +121,7 @@ pub(crate) struct NoiseCell {
 impl Default for NoiseCell {
     fn default() -> Self {
         Self {
-            slots: [NoiseSlot::default(); 16],
+            slots: [NoiseSlot::default(); 64],
             // NaN: no point is in this cell.
             last: (f32::NAN, f32::NAN, 0),
         }
@@ -155,7 +155,7 @@ pub(crate) fn lattice_noise_cached(
     let fu = floor(u);
     let fv = floor(v);
     let (i, j) = (fu as i32, fv as i32);
-    let k = ((i & 3) | ((j & 3) << 2)) as usize;
+    let k = ((i & 7) | ((j & 7) << 3)) as usize;
     let slot = &mut cell.slots[k];
     if slot.key != Some((i, j)) {
         fill_slot(slot, seed, salt, i, j);

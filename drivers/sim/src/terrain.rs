@@ -361,7 +361,7 @@ impl Terrain {
         match self.kind {
             TerrainKind::Pavement | TerrainKind::SigmoidStep | TerrainKind::Ramp => 0.1,
             TerrainKind::Gravel => 0.035,
-            TerrainKind::Grass => 0.024,
+            TerrainKind::Grass => 0.036,
             // Divides ROOT_CELL_M: a tile lies in one root cell (but for its margin).
             TerrainKind::Roots => 0.05,
         }
@@ -445,32 +445,40 @@ impl Terrain {
     fn roots_cached_m(&self, cache: &mut SurfaceCache, x_m: f32, y_m: f32) -> f32 {
         let u = x_m / ROOT_CELL_M;
         let v = y_m / ROOT_CELL_M;
-        let c = &cache.cell_roots;
-        // Same cell as last time (then floor(u) == c.fu: no floor needed)?
+        // The cell of the last look-up, or one of its neighbours (a normal's four
+        // look-ups straddle cell borders): the slot of a cell is fixed by its parity.
+        let mut k = cache.last_cell_roots;
+        let c = &cache.cell_roots[k];
+        // Same cell (then floor(u) == c.fu: no floor needed)?
         if !(u >= c.fu && u < c.fu + 1.0 && v >= c.fv && v < c.fv + 1.0) {
-            self.load_cell_roots(cache, u, v);
+            k = self.find_cell_roots(cache, u, v);
         }
         // The same maximum as `roots_m`: the roots left out are 0 here, and the maximum
         // of non-negative heights does not depend on their order.
-        let c = &cache.cell_roots;
+        let c = &cache.cell_roots[k];
         c.roots[..c.n]
             .iter()
             .fold(0.0f32, |best, r| best.max(r.height_m(x_m, y_m)))
     }
 
-    /// Keeps, of the 3×3 roots around the root cell of (u, v) · ROOT_CELL_M, those whose
-    /// box meets the cell (padded for the rounding of x / ROOT_CELL_M): the others are 0
-    /// at every point of the cell.
-    #[cold]
+    /// The slot holding the roots of the cell of (u, v) · ROOT_CELL_M, filled if need be
+    /// with those of the 3×3 roots around it whose box meets the cell (padded for the
+    /// rounding of x / ROOT_CELL_M): the others are 0 at every point of the cell.
     #[inline(never)]
-    fn load_cell_roots(&self, cache: &mut SurfaceCache, u: f32, v: f32) {
+    fn find_cell_roots(&self, cache: &mut SurfaceCache, u: f32, v: f32) -> usize {
         let (fu, fv) = (floor(u), floor(v));
         let (ci, cj) = (fu as i32, fv as i32);
+        let k = ((ci & 1) | ((cj & 1) << 1)) as usize;
+        cache.last_cell_roots = k;
+        let c = &mut cache.cell_roots[k];
+        if c.fu == fu && c.fv == fv {
+            return k;
+        }
         let (x0, y0) = (fu * ROOT_CELL_M, fv * ROOT_CELL_M);
         let pad = 1e-4 + 1e-6 * (x0.abs() + y0.abs());
         let (x_lo, x_hi) = (x0 - pad, x0 + ROOT_CELL_M + pad);
         let (y_lo, y_hi) = (y0 - pad, y0 + ROOT_CELL_M + pad);
-        let mut c = CellRoots::default();
+        c.n = 0;
         for di in -1..=1 {
             for dj in -1..=1 {
                 let r = cache.root_grid.get(self.seed, ci + di, cj + dj);
@@ -482,10 +490,11 @@ impl Terrain {
         }
         // Only reuse the cell while fu + 1 is exact (and the pad covers the rounding).
         if fu.abs() < 1e6 && fv.abs() < 1e6 {
-            c.fu = fu;
-            c.fv = fv;
+            (c.fu, c.fv) = (fu, fv);
+        } else {
+            (c.fu, c.fv) = (f32::NAN, f32::NAN);
         }
-        cache.cell_roots = c;
+        k
     }
 }
 
@@ -577,7 +586,8 @@ pub struct SurfaceCache {
     owner: Option<(TerrainKind, u64)>,
     /// One per noise layer, indexed by the layer's salt.
     cells: [NoiseCell; 16],
-    cell_roots: CellRoots,
+    cell_roots: [CellRoots; 4],
+    last_cell_roots: usize,
     root_grid: RootGrid,
     pub(crate) tiles: TileCache,
 }
@@ -587,7 +597,8 @@ impl Default for SurfaceCache {
         Self {
             owner: None,
             cells: [NoiseCell::default(); 16],
-            cell_roots: CellRoots::default(),
+            cell_roots: [CellRoots::default(); 4],
+            last_cell_roots: 0,
             root_grid: RootGrid::new(),
             tiles: TileCache::new(),
         }
