@@ -160,9 +160,13 @@ pub(crate) fn lattice_noise_cached(
     if slot.key != Some((i, j)) {
         fill_slot(slot, seed, salt, i, j);
     }
-    if fu.abs() < 16_777_216.0 && fv.abs() < 16_777_216.0 {
-        cell.last = (fu, fv, k);
-    }
+    // Remembered only while fu + 1 is exact; otherwise forgotten, as slot k may just
+    // have been refilled under the cell `last` points to.
+    cell.last = if fu.abs() < 16_777_216.0 && fv.abs() < 16_777_216.0 {
+        (fu, fv, k)
+    } else {
+        (f32::NAN, f32::NAN, 0)
+    };
     blend(slot.values, fade(u - fu), fade(v - fv))
 }
 

@@ -202,8 +202,18 @@ fn surface_cache_returns_the_plain_heights_across_terrains() {
     for _ in 0..3 {
         for kind in TerrainKind::ALL {
             let terrain = Terrain::new(kind, 9);
-            for _ in 0..2000 {
-                let (x, y) = (rng.uniform_in(-3.0, 6.0), rng.uniform_in(-3.0, 3.0));
+            for k in 0..6000 {
+                // Anywhere near the drive; in one small patch (the same cells again and
+                // again); and far out, where x / scale passes 2^24 and the caches must
+                // not trust the cell they saw last.
+                let (x, y) = match k % 5 {
+                    0 => (rng.uniform_in(-3.0, 6.0), rng.uniform_in(-3.0, 3.0)),
+                    1 | 3 => (
+                        0.5 + rng.uniform_in(0.0, 0.01),
+                        0.3 + rng.uniform_in(0.0, 0.01),
+                    ),
+                    _ => (1.0e6 + rng.uniform_in(0.0, 5.0), rng.uniform_in(-1e6, 1e6)),
+                };
                 assert_eq!(
                     terrain.surface_height_cached_m(&mut cache, x, y).to_bits(),
                     terrain.surface_height_m(x, y).to_bits(),
