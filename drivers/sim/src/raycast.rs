@@ -171,7 +171,6 @@ impl RayCaster {
 
     /// The march for `terrain`, whose kind is `TerrainKind::ALL[K]`.
     fn cast_as<const K: u8>(&mut self, terrain: &Terrain, origin: Vec3, dir: Vec3) -> Option<f32> {
-        let kind = TerrainKind::ALL[K as usize];
         let cache = &mut self.cache;
         let side = terrain.bound_tile_m();
         let mut tile = Tile::NONE;
@@ -181,7 +180,7 @@ impl RayCaster {
             }
             // p[2] > bound ≥ height, so p[2] - height > 0 in floats too: the reference
             // would call this point above. Otherwise (or NaN) ask the surface.
-            p[2] > tile.bound_m || p[2] - terrain.surface_of_kind_m(kind, cache, p[0], p[1]) > 0.0
+            p[2] > tile.bound_m || above_surface::<K>(terrain, cache, p)
         })
     }
 
@@ -191,6 +190,30 @@ impl RayCaster {
         self.cache.bind(terrain);
         &mut self.cache
     }
+}
+
+/// The surface look-up, out of line so that the march's loop, which mostly skips it,
+/// stays small and keeps its state in registers.
+#[inline(never)]
+fn above_surface<const K: u8>(terrain: &Terrain, cache: &mut SurfaceCache, p: Vec3) -> bool {
+    let kind = TerrainKind::ALL[K as usize];
+    p[2] - terrain.surface_of_kind_m(kind, cache, p[0], p[1]) > 0.0
+}
+
+/// Bounds a tile not in the cache yet (rare once a drive is under way), out of line so
+/// the look-up of a known tile stays small.
+#[cold]
+#[inline(never)]
+fn new_tile(
+    terrain: &Terrain,
+    cache: &mut SurfaceCache,
+    key: (i32, i32),
+    x: (f32, f32),
+    y: (f32, f32),
+) -> f32 {
+    let b = terrain.upper_bound_m(cache, x, y);
+    *cache.tiles.slot(key.0, key.1) = Some((key, b));
+    b
 }
 
 #[inline(never)]
@@ -207,11 +230,7 @@ fn lookup_tile(terrain: &Terrain, cache: &mut SurfaceCache, side: f32, p: Vec3) 
     );
     let bound_m = match *cache.tiles.slot(i, j) {
         Some((key, b)) if key == (i, j) => b,
-        _ => {
-            let b = terrain.upper_bound_m(cache, x, y);
-            *cache.tiles.slot(i, j) = Some(((i, j), b));
-            b
-        }
+        _ => new_tile(terrain, cache, (i, j), x, y),
     };
     let tile = Tile { x, y, bound_m };
     if tile.contains(p) {
