@@ -171,6 +171,22 @@ pub enum ReadError {
     },
 }
 
+impl ReadError {
+    /// `Truncated` when the input ended before it should, else `Malformed`: the one
+    /// decision every parser makes when a record cannot be read.
+    pub(crate) fn ended_early_or_malformed(
+        format: Format,
+        ended_early: bool,
+        detail: String,
+    ) -> Self {
+        if ended_early {
+            ReadError::Truncated { format, detail }
+        } else {
+            ReadError::Malformed { format, detail }
+        }
+    }
+}
+
 /// Reads a point cloud from bytes in memory.
 pub fn read_cloud(
     bytes: &[u8],

@@ -60,17 +60,7 @@ pub(super) fn read(
                 _ => false,
             };
             let detail = format!("point {i} of {total}: {e}");
-            if truncated {
-                ReadError::Truncated {
-                    format: FORMAT,
-                    detail,
-                }
-            } else {
-                ReadError::Malformed {
-                    format: FORMAT,
-                    detail,
-                }
-            }
+            ReadError::ended_early_or_malformed(FORMAT, truncated, detail)
         })?;
         let get = |j: usize| rec.0.get(j).and_then(scalar);
         match (get(ix), get(iy), get(iz)) {

@@ -107,17 +107,7 @@ pub(super) fn read(
             let eof = e.kind() == std::io::ErrorKind::UnexpectedEof
                 || text.contains("UnexpectedEof")
                 || text.contains("fill whole buffer");
-            return Err(if eof {
-                ReadError::Truncated {
-                    format: FORMAT,
-                    detail,
-                }
-            } else {
-                ReadError::Malformed {
-                    format: FORMAT,
-                    detail,
-                }
-            });
+            return Err(ReadError::ended_early_or_malformed(FORMAT, eof, detail));
         }
         if element.name == "vertex" {
             // Every vertex got all three coordinates (checked in the header), so a

@@ -72,17 +72,7 @@ pub(super) fn read(
                 "line {line_no}: expected at least {need} numbers, found {}",
                 toks.len()
             );
-            return Err(if last {
-                ReadError::Truncated {
-                    format: FORMAT,
-                    detail,
-                }
-            } else {
-                ReadError::Malformed {
-                    format: FORMAT,
-                    detail,
-                }
-            });
+            return Err(ReadError::ended_early_or_malformed(FORMAT, last, detail));
         }
         let mut p = [0.0f64; 3];
         for (a, &c) in columns.iter().enumerate() {
