@@ -26,24 +26,27 @@ const COLS: u32 = 50;
 const ROWS: u32 = 50;
 const CELL_M: f32 = 0.2;
 
-/// Sensor-frame points that land (mostly) on a 10 m × 10 m patch ahead, seen from a
-/// sensor 0.6 m up pitched 20° down.
+/// Sensor-frame points of a 10 m × 10 m patch ahead (±5 cm relief), seen from a sensor
+/// 0.6 m up and pitched 20° down, so that every point goes through a real rotation.
 fn cloud(n: usize, seed: u64) -> Vec<f32> {
     let mut rng = Rng(seed);
+    let (e, p) = transforms();
+    let map_to_sensor = (*p.affine() * *e.affine()).inverse();
     let mut xyz = Vec::with_capacity(3 * n);
     for _ in 0..n {
-        xyz.extend_from_slice(&[
+        let ground = ri_core::glam::Vec3::new(
             10.0 * rng.next_f32(),
             10.0 * rng.next_f32() - 5.0,
-            0.05 * rng.next_f32() - 0.6,
-        ]);
+            0.05 * rng.next_f32(),
+        );
+        xyz.extend_from_slice(&map_to_sensor.transform_point3(ground).to_array());
     }
     xyz
 }
 
 fn transforms() -> (Extrinsics, Pose) {
     (
-        Extrinsics::from_translation_rpy([0.1, 0.0, 0.6], 0.0, 0.0, 0.0).unwrap(),
+        Extrinsics::from_translation_rpy([0.1, 0.0, 0.6], 0.0, 20f32.to_radians(), 0.0).unwrap(),
         Pose::from_translation_rpy([0.0, 0.0, 0.0], 0.0, 0.0, 0.0).unwrap(),
     )
 }
@@ -115,11 +118,16 @@ fn bench_case(c: &mut Criterion, group_name: &str, n: usize) {
     group.finish();
 }
 
-/// Criterion's mean time per iteration (ns) for a benchmark, from its estimates file.
-fn mean_ns(group: &str, function: &str) -> Option<f64> {
+/// Criterion's mean time per iteration (ns) for a benchmark, from its estimates file —
+/// only if this run wrote it (`--test` runs measure nothing and leave old files).
+fn mean_ns(group: &str, function: &str, since: std::time::SystemTime) -> Option<f64> {
     let dir = std::env::var("CARGO_TARGET_DIR")
         .unwrap_or_else(|_| concat!(env!("CARGO_MANIFEST_DIR"), "/../target").to_string());
     let path = format!("{dir}/criterion/{group}/{function}/new/estimates.json");
+    let written = std::fs::metadata(&path).and_then(|m| m.modified()).ok()?;
+    if written < since {
+        return None;
+    }
     let text = std::fs::read_to_string(path).ok()?;
     let v: serde_json::Value = serde_json::from_str(&text).ok()?;
     v["mean"]["point_estimate"].as_f64()
@@ -130,6 +138,7 @@ fn main() {
         ("ingest_1M_points_50x50_grid", 1_000_000usize),
         ("ingest_one_sr4000_frame_176x144", 176 * 144),
     ];
+    let started = std::time::SystemTime::now();
     let mut c = Criterion::default().configure_from_args();
     for (name, n) in cases {
         bench_case(&mut c, name, n);
@@ -138,8 +147,8 @@ fn main() {
     println!("\nsummary (points/s; ratio = ri-core speed / naive f64 two-pass speed)");
     for (name, n) in cases {
         match (
-            mean_ns(name, "ri_core"),
-            mean_ns(name, "naive_f64_two_pass"),
+            mean_ns(name, "ri_core", started),
+            mean_ns(name, "naive_f64_two_pass", started),
         ) {
             (Some(ours), Some(reference)) => {
                 let pps = |ns: f64| n as f64 / (ns * 1e-9);
@@ -150,7 +159,7 @@ fn main() {
                     reference / ours
                 );
             }
-            _ => println!("  {name}: no estimates (run without --test to measure)"),
+            _ => println!("  {name}: not measured in this run (run without --test to measure)"),
         }
     }
 }
