@@ -433,9 +433,8 @@ static ri_sr4000_status grab(ri_sr4000 *d, ri_sr4000_frame_stats *s) {
 
 /* Extrinsics, then the whole frame in one ri_grid_ingest call: ri ingests all of it
  * or, on error, nothing, so a frame is never half in the grid. */
+/* The caller has handed the grid the mount (ri_grid_set_extrinsics_matrix) already. */
 static ri_sr4000_status ingest_fresh(ri_sr4000 *d, ri_grid *grid, ri_sr4000_frame_stats *s) {
-    s->ri_status = (uint32_t)ri_grid_set_extrinsics_matrix(grid, d->extrinsics);
-    if (s->ri_status != RI_STATUS_OK) return RI_SR4000_ERR_GRID;
     s->ri_status = (uint32_t)ri_grid_ingest(grid, d->x, d->y, d->z, d->n_points, sizeof(float), &s->ingest);
     if (s->ri_status != RI_STATUS_OK) return RI_SR4000_ERR_GRID;
     d->fresh = 0;
@@ -491,7 +490,8 @@ ri_sr4000_status ri_sr4000_ingest_grabbed(ri_sr4000 *device, ri_grid *grid, ri_s
         s.frames_dropped = 0;
         s.reconnects = 0;
         s.reconnect_failures = 0;
-        st = ingest_fresh(device, grid, &s);
+        s.ri_status = (uint32_t)ri_grid_set_extrinsics_matrix(grid, device->extrinsics);
+        st = s.ri_status == RI_STATUS_OK ? ingest_fresh(device, grid, &s) : RI_SR4000_ERR_GRID;
     }
     if (out_stats != NULL) *out_stats = s;
     return st;
