@@ -3,10 +3,14 @@
 #   make ffi-lib        build target/release/libri.a and libri.so (hosted)
 #   make ffi-header     regenerate include/ri.h with the pinned cbindgen
 #   make install-ffi PREFIX=/usr/local
-#                       install lib, headers, lib/cmake/ri/riConfig.cmake, lib/pkgconfig/ri.pc
+#                       install headers, libri.a, libri.so.X.Y.Z (SONAME libri.so.0, with
+#                       the libri.so.0 and libri.so links), lib/cmake/ri/riConfig.cmake,
+#                       lib/pkgconfig/ri.pc (shared) and ri-static.pc (static)
 #   make bench-ffi      ingest throughput from C vs a plain C loop
 #   make test-ffi       header drift, Rust unit tests, C99 + C++17 under ASan/UBSan,
-#                       valgrind, CMake + pkg-config consumers, bare-metal no_std build
+#                       valgrind, install layout (SONAME, links, only ri_* exported),
+#                       CMake + pkg-config consumers (static ones checked by ldd),
+#                       bare-metal no_std build
 
 CBINDGEN_VERSION := 0.29.4
 FFI_CARGO_TARGET_DIR ?= $(or $(CARGO_TARGET_DIR),target)

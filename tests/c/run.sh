@@ -80,26 +80,59 @@ valgrind --error-exitcode=1 --leak-check=full --errors-for-leak-kinds=definite,i
   --quiet "$BUILD/test_ri_plain"
 echo "valgrind: 1 passed, 0 failed"
 
-step "install into a temporary prefix; CMake and pkg-config consumers"
+step "install into a temporary prefix: versioned libri.so, only ri_* exported"
 PREFIX=$BUILD/prefix
 bash ffi/install.sh "$PREFIX" "$LIB" >/dev/null
+fail_pkg() { echo "packaging: $*"; exit 1; }
+REAL=libri.so.$VERSION
+test -f "$PREFIX/lib/$REAL" && ! test -L "$PREFIX/lib/$REAL" || fail_pkg "$REAL is not a regular file"
+test "$(readlink "$PREFIX/lib/libri.so.0")" = "$REAL" || fail_pkg "libri.so.0 does not link to $REAL"
+test "$(readlink "$PREFIX/lib/libri.so")" = "libri.so.0" || fail_pkg "libri.so does not link to libri.so.0"
+soname=$(readelf -d "$PREFIX/lib/$REAL" | sed -n 's/.*Library soname: \[\(.*\)\]/\1/p')
+test "$soname" = "libri.so.0" || fail_pkg "SONAME is '$soname', want libri.so.0"
+# The dynamic symbol table exports exactly the header's functions: nothing of Rust's
+# standard library or of ri-core leaks into the C namespace.
+nm -D --defined-only "$PREFIX/lib/$REAL" | awk '{print $3}' | sort -u >"$BUILD/exported.txt"
+if grep -v '^ri_' "$BUILD/exported.txt" >"$BUILD/exported-foreign.txt"; then
+  head "$BUILD/exported-foreign.txt"; fail_pkg "$(wc -l <"$BUILD/exported-foreign.txt") exported symbols without the ri_ prefix"
+fi
+test "$(cat "$BUILD/exported.txt")" = "$(echo "$FUNCTIONS" | tr ' ' '\n' | sort -u)" ||
+  { diff <(echo "$FUNCTIONS" | tr ' ' '\n' | sort -u) "$BUILD/exported.txt" || true; fail_pkg "exports differ from include/ri.h"; }
+echo "packaging: $soname, $(wc -l <"$BUILD/exported.txt") exported symbols, all ri_*"
+echo "packaging: 6 passed, 0 failed"
+
+# A program linked against the shared library must record libri.so.0 (not libri.so,
+# not the versioned file name); one linked statically must not need libri.so at all.
+# (grep without -q: under pipefail, -q stopping early would fail the pipe with SIGPIPE.)
+needs_soname() {
+  readelf -d "$1" | grep 'NEEDED.*\[libri\.so\.0\]' >/dev/null &&
+    ldd "$1" | grep "libri\.so\.0 => $PREFIX/lib/libri\.so\.0" >/dev/null
+}
+is_static() { ! ldd "$1" | grep 'libri\.so' >/dev/null && nm "$1" | grep -E ' T ri_version$' >/dev/null; }
+
+step "CMake consumer: find_package(ri), ri::ri (static) and ri::ri_shared"
 cmake -S tests/cmake/consumer -B "$BUILD/cmake-consumer" -DCMAKE_PREFIX_PATH="$PREFIX" \
   -DCMAKE_BUILD_TYPE=Release >"$BUILD/cmake-configure.log" || { cat "$BUILD/cmake-configure.log"; exit 1; }
 cmake --build "$BUILD/cmake-consumer" >"$BUILD/cmake-build.log" || { cat "$BUILD/cmake-build.log"; exit 1; }
 "$BUILD/cmake-consumer/consumer_c"
 "$BUILD/cmake-consumer/consumer_cpp"
-echo "cmake-consumer: 2 passed, 0 failed"
+is_static "$BUILD/cmake-consumer/consumer_c" || fail_pkg "ri::ri consumer is not statically linked"
+needs_soname "$BUILD/cmake-consumer/consumer_cpp" || fail_pkg "ri::ri_shared consumer does not load libri.so.0 from the prefix"
+echo "cmake-consumer: 4 passed, 0 failed"
+
+step "pkg-config consumers: ri-static (ldd shows no libri.so) and ri (needs libri.so.0)"
 export PKG_CONFIG_PATH=$PREFIX/lib/pkgconfig
 test "$(pkg-config --modversion ri)" = "$VERSION"
-# Static: Libs.private via --static, and -lri forced to libri.a (libri.so sits beside it).
-LIBS_STATIC=$(pkg-config --static --libs ri | sed 's/-lri\b/-Wl,-Bstatic -lri -Wl,-Bdynamic/')
-gcc $STRICT_C tests/cmake/consumer/main.c $(pkg-config --cflags ri) $LIBS_STATIC \
+test "$(pkg-config --modversion ri-static)" = "$VERSION"
+gcc $STRICT_C tests/cmake/consumer/main.c $(pkg-config --cflags --libs ri-static) \
   -o "$BUILD/pkgconfig_static"
 "$BUILD/pkgconfig_static"
+is_static "$BUILD/pkgconfig_static" || { ldd "$BUILD/pkgconfig_static"; fail_pkg "ri-static link needs libri.so"; }
 gcc $STRICT_C tests/cmake/consumer/main.c $(pkg-config --cflags --libs ri) \
   -Wl,-rpath,"$PREFIX/lib" -o "$BUILD/pkgconfig_shared"
 "$BUILD/pkgconfig_shared"
-echo "pkg-config: 2 passed, 0 failed"
+needs_soname "$BUILD/pkgconfig_shared" || { readelf -d "$BUILD/pkgconfig_shared" | grep NEEDED; fail_pkg "ri link does not need libri.so.0"; }
+echo "pkg-config: 6 passed, 0 failed"
 
 step "bare metal: no_std staticlib for thumbv7em-none-eabihf"
 # Only the staticlib: a cdylib means nothing on bare metal.
