@@ -49,6 +49,8 @@
 //!
 //! * [`Welford`] — the per-cell accumulator; [`Accumulator`] lets a grid hold others,
 //!   such as [`PlaneFit`] (roughness about the local slope, and the slope itself).
+//! * [`Welford64`] and [`Lattice`] — the `f64` cell and exact half-open binning of
+//!   file maps (surveys in the input's own coordinates).
 //! * [`Config`] — cell size, clearance, min points; [`Config::PAPER`].
 //! * [`GridGeometry`] — where cells are; [`Extrinsics`], [`Pose`] — frames.
 //! * [`Grid`] with [`RiGrid`] (owned, fixed size) and [`GridView`] (caller's memory).
@@ -67,6 +69,7 @@ pub mod frames;
 pub mod geometry;
 pub mod grid;
 pub mod ingest;
+pub mod lattice;
 pub mod plane;
 pub mod stats;
 pub mod welford;
@@ -79,8 +82,9 @@ pub use grid::{
     CellStorage, Grid, GridSummary, GridView, ReadoutError, RiGrid, RoughCell, ELEVATION_LIMIT_M,
 };
 pub use ingest::{IngestError, IngestStats};
+pub use lattice::{Lattice, LatticeError};
 pub use plane::PlaneFit;
-pub use welford::{Accumulator, Welford};
+pub use welford::{Accumulator, Welford, Welford64};
 
 /// Re-export of `glam`, so callers can build transforms without pinning it themselves.
 pub use glam;

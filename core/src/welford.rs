@@ -167,6 +167,129 @@ impl Accumulator for Welford {
     }
 }
 
+/// Welford's mean and variance in `f64`: the cell of file maps (surveys), where one
+/// cell may hold millions of points at UTM-sized coordinates and the result must agree
+/// with an `f64` two-pass reference to 1e-6. The vehicle keeps the smaller [`Welford`].
+///
+/// Like [`Welford`], values are accumulated relative to the first sample; in `f64`
+/// that keeps ~1e-12 m of resolution at any elevation on Earth.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[repr(C)]
+pub struct Welford64 {
+    count: u32,
+    shift_m: f64,
+    mean_rel_m: f64,
+    m2_m2: f64,
+}
+
+impl Default for Welford64 {
+    fn default() -> Self {
+        Self::EMPTY
+    }
+}
+
+impl Welford64 {
+    /// No samples.
+    pub const EMPTY: Self = Self {
+        count: 0,
+        shift_m: 0.0,
+        mean_rel_m: 0.0,
+        m2_m2: 0.0,
+    };
+
+    /// Adds one elevation (metres). Returns `false`, changing nothing, for a non-finite
+    /// value or when the count is already `u32::MAX`.
+    #[inline]
+    pub fn push(&mut self, elevation_m: f64) -> bool {
+        if !elevation_m.is_finite() || self.count == u32::MAX {
+            return false;
+        }
+        if self.count == 0 {
+            self.shift_m = elevation_m;
+        }
+        let x = elevation_m - self.shift_m;
+        self.count += 1;
+        let delta = x - self.mean_rel_m;
+        self.mean_rel_m += delta / f64::from(self.count);
+        self.m2_m2 += delta * (x - self.mean_rel_m);
+        true
+    }
+
+    /// Chan et al.'s pairwise combination (see [`Welford::merge`]). Returns `false`,
+    /// changing nothing, if the combined count would overflow `u32`.
+    pub fn merge(&mut self, other: &Self) -> bool {
+        if other.count == 0 {
+            return true;
+        }
+        if self.count == 0 {
+            *self = *other;
+            return true;
+        }
+        let Some(total) = self.count.checked_add(other.count) else {
+            return false;
+        };
+        let n_a = f64::from(self.count);
+        let n_b = f64::from(other.count);
+        let n = f64::from(total);
+        let mean_b = (other.shift_m - self.shift_m) + other.mean_rel_m;
+        let delta = mean_b - self.mean_rel_m;
+        self.mean_rel_m += delta * (n_b / n);
+        self.m2_m2 += other.m2_m2 + delta * delta * (n_a * n_b / n);
+        self.count = total;
+        true
+    }
+
+    /// Number of samples.
+    #[inline]
+    pub const fn count(&self) -> u32 {
+        self.count
+    }
+
+    /// Mean (metres), `None` when empty.
+    pub fn mean(&self) -> Option<f64> {
+        (self.count > 0).then_some(self.shift_m + self.mean_rel_m)
+    }
+
+    /// Sample variance (n − 1, m²); `None` below 2 samples.
+    pub fn variance(&self) -> Option<f64> {
+        if self.count < 2 {
+            return None;
+        }
+        Some((self.m2_m2 / f64::from(self.count - 1)).max(0.0))
+    }
+
+    /// Sample standard deviation (metres); `None` below 2 samples.
+    pub fn std(&self) -> Option<f64> {
+        self.variance().map(libm::sqrt)
+    }
+}
+
+impl Accumulator for Welford64 {
+    const EMPTY: Self = Welford64::EMPTY;
+
+    #[inline]
+    fn push_point(&mut self, point_m: Vec3A) -> bool {
+        self.push(f64::from(point_m.z))
+    }
+
+    fn merge(&mut self, other: &Self) -> bool {
+        Welford64::merge(self, other)
+    }
+
+    #[inline]
+    fn count(&self) -> u32 {
+        self.count
+    }
+
+    fn mean_elevation_m(&self) -> Option<f32> {
+        self.mean().map(|m| m as f32)
+    }
+
+    fn roughness_std_m(&self) -> Option<f32> {
+        self.std().map(|s| s as f32)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -222,5 +345,53 @@ mod tests {
         let mut e = Welford::EMPTY;
         assert!(e.merge(&before));
         assert_eq!(e, before);
+    }
+
+    #[test]
+    fn welford64_keeps_micrometres_at_utm_elevations() {
+        // 10^6 elevations near 5 274 357 m with a 2 mm spread: f64 two-pass reference.
+        let xs: [f64; 4] = [0.002, -0.002, 0.001, -0.001];
+        let mut w = Welford64::EMPTY;
+        let base = 5_274_357.123;
+        // Reference: two passes over v − base, which is exact (Sterbenz), so its sums
+        // do not lose the millimetres to the 5e6 offset as a plain sum of v would.
+        let mut d = [0.0_f64; 4];
+        let mut sum_d = 0.0;
+        for i in 0..1_000_000 {
+            let v = base + xs[i % 4];
+            d[i % 4] = v - base;
+            sum_d += v - base;
+            assert!(w.push(v));
+        }
+        let mean_d = sum_d / 1e6;
+        let ss: f64 = (0..1_000_000).map(|i| (d[i % 4] - mean_d).powi(2)).sum();
+        let reference = (ss / 999_999.0).sqrt();
+        let mean = base + mean_d;
+        let got = w.std().unwrap();
+        assert!(
+            ((got - reference) / reference).abs() < 1e-9,
+            "{got} vs {reference}"
+        );
+        assert!((w.mean().unwrap() - mean).abs() < 1e-6);
+    }
+
+    #[test]
+    fn welford64_merge_equals_one_stream() {
+        let mut a = Welford64::EMPTY;
+        let mut b = Welford64::EMPTY;
+        let mut all = Welford64::EMPTY;
+        for i in 0..1000 {
+            let v = 789.0 + f64::from(i % 7) * 0.01;
+            if i % 3 == 0 {
+                a.push(v)
+            } else {
+                b.push(v)
+            };
+            all.push(v);
+        }
+        assert!(a.merge(&b));
+        assert_eq!(a.count(), all.count());
+        assert!((a.std().unwrap() - all.std().unwrap()).abs() < 1e-12);
+        assert!((a.mean().unwrap() - all.mean().unwrap()).abs() < 1e-12);
     }
 }
