@@ -26,7 +26,7 @@
 //! }
 //! ```
 //!
-//! ## Conventions (the same as the README's "API conventions")
+//! ## Conventions (the same as docs/c-and-cpp.md, "API conventions")
 //!
 //! * Every function returns an [`ri_status`] (except the few documented otherwise);
 //!   `RI_STATUS_OK` is 0.

@@ -1,4 +1,4 @@
-/* The README's C example, built by a downstream project (CMake and pkg-config). */
+/* The C example of docs/c-and-cpp.md, built by a downstream project (CMake and pkg-config). */
 #include <ri.h>
 
 #include <stdio.h>

@@ -1,4 +1,4 @@
-// The README's C++ example, built by a downstream CMake project against ri::ri_shared.
+// The C++ example of docs/c-and-cpp.md, built by a downstream CMake project against ri::ri_shared.
 #include <ri.hpp>
 
 #include <cstdio>
