@@ -421,6 +421,11 @@ ri_status ri_grid_set_extrinsics_rpy(struct ri_grid *grid,
  * Sets the sensor → vehicle transform from a row-major 4 × 4 matrix `m` (16 floats,
  * translation in `m[3]`, `m[7]`, `m[11]`, metres). It must be rigid.
  *
+ * Row-major: `m[4 * row + col]`. Eigen's default storage (and glm's, OpenGL's) is
+ * column-major; pass that to `ri_grid_set_extrinsics_matrix_col_major`. Given here, a
+ * column-major rigid matrix with a translation is refused as not affine, but a pure
+ * rotation would be accepted as its inverse.
+ *
  * Errors: `RI_STATUS_NULL_ARGUMENT`, `RI_STATUS_INVALID_GRID`,
  * `RI_STATUS_TRANSFORM_NON_FINITE`, `RI_STATUS_TRANSFORM_NOT_AFFINE`,
  * `RI_STATUS_TRANSFORM_NOT_RIGID` (the grid keeps its old transform).
@@ -451,7 +456,7 @@ ri_status ri_grid_set_pose_rpy(struct ri_grid *grid,
 
 /**
  * Sets the vehicle → map transform from a row-major 4 × 4 matrix, as
- * `ri_grid_set_extrinsics_matrix`.
+ * `ri_grid_set_extrinsics_matrix` (column-major: `ri_grid_set_pose_matrix_col_major`).
  *
  * Errors: as `ri_grid_set_extrinsics_matrix`.
  *
@@ -459,6 +464,30 @@ ri_status ri_grid_set_pose_rpy(struct ri_grid *grid,
  * As `ri_grid_set_extrinsics_matrix`.
  */
 ri_status ri_grid_set_pose_matrix(struct ri_grid *grid, const float *m);
+
+/**
+ * Sets the sensor → vehicle transform from a column-major 4 × 4 matrix `m` (16
+ * floats, translation in `m[12]`, `m[13]`, `m[14]`, metres): the layout of Eigen's
+ * `Matrix4f::data()` (and `Isometry3f::matrix().data()`), glm and OpenGL. It must be
+ * rigid. Otherwise as `ri_grid_set_extrinsics_matrix`, which takes row-major.
+ *
+ * Errors: as `ri_grid_set_extrinsics_matrix` (the grid keeps its old transform).
+ *
+ * # Safety
+ * As `ri_grid_set_extrinsics_matrix`.
+ */
+ri_status ri_grid_set_extrinsics_matrix_col_major(struct ri_grid *grid, const float *m);
+
+/**
+ * Sets the vehicle → map transform from a column-major 4 × 4 matrix, as
+ * `ri_grid_set_extrinsics_matrix_col_major`.
+ *
+ * Errors: as `ri_grid_set_extrinsics_matrix`.
+ *
+ * # Safety
+ * As `ri_grid_set_extrinsics_matrix`.
+ */
+ri_status ri_grid_set_pose_matrix_col_major(struct ri_grid *grid, const float *m);
 
 /**
  * Adds `n` sensor-frame points (metres): point i has coordinates

@@ -7,8 +7,12 @@
  *   for (const ri::Cell& c : grid.cells())
  *       if (c.valid()) plan(c.col, c.row, c.ri);
  *
- * Ownership: ri::Grid owns its storage (RAII, move-only). ri::GridRef borrows a grid
- * placed in your memory (e.g. a static buffer on a board without a heap).
+ * Ownership: ri::Grid owns its storage (RAII, move-only); a default-constructed or
+ * moved-from ri::Grid is empty (see ri::Grid). ri::GridRef borrows a grid placed in
+ * your memory (e.g. a static buffer on a board without a heap).
+ * Matrices: a std::array<float, 16> is row-major (m[4 * row + col]) unless tagged
+ * ri::col_major; with <Eigen/Core> included before this header, Eigen matrices and
+ * transforms are accepted directly (read element by element, so either storage order).
  * Errors: with exceptions enabled, failures throw ri::error (a std::system_error
  * whose code() is in ri::category()); every fallible call also has a noexcept
  * overload taking std::error_code&. Without exceptions only those overloads are
@@ -143,6 +147,12 @@ inline void check(ri_status s, const char *what)
 } // namespace detail
 
 /// A minimal contiguous view (std::span arrives only in C++20).
+///
+/// A span of const elements also binds a temporary container, so
+/// `grid.ingest_interleaved(load_cloud())` compiles: the temporary lives until the end
+/// of the full expression, which is all a call that reads the data and keeps no
+/// pointer needs (every ri call taking a span is one). Do not store such a span.
+/// A span of mutable elements (an output buffer) binds only lvalues.
 template <class T>
 class span {
 public:
@@ -156,11 +166,14 @@ public:
     constexpr span(T (&array)[N]) noexcept : data_(array), size_(N)
     {
     }
-    /// Any contiguous container with data() and size() (std::vector, std::array).
-    template <class C, class = decltype(std::declval<C &>().data()),
+    /// Any contiguous container with data() and size() (std::vector, std::array);
+    /// an rvalue only if T is const.
+    template <class C, class = std::enable_if_t<
+                           !std::is_same<std::remove_cv_t<std::remove_reference_t<C>>, span>::value &&
+                           (std::is_const<T>::value || std::is_lvalue_reference<C>::value)>,
               class = std::enable_if_t<std::is_convertible<
-                  decltype(std::declval<C &>().data()), T *>::value>>
-    constexpr span(C &c) noexcept : data_(c.data()), size_(c.size())
+                  decltype(std::declval<std::remove_reference_t<C> &>().data()), T *>::value>>
+    constexpr span(C &&c) noexcept : data_(c.data()), size_(c.size())
     {
     }
 
@@ -222,6 +235,41 @@ struct Translation {
     float y_m = 0.0f;
     float z_m = 0.0f;
 };
+
+/// Says how the 16 floats of a 4 x 4 transform are laid out: row-major
+/// (m[4 * row + col], translation in m[3], m[7], m[11]) is what an untagged
+/// std::array<float, 16> means; column-major (m[4 * col + row], translation in m[12],
+/// m[13], m[14]) is Eigen's default storage, glm's and OpenGL's.
+struct row_major_t {
+    explicit row_major_t() = default;
+};
+struct col_major_t {
+    explicit col_major_t() = default;
+};
+inline constexpr row_major_t row_major{};
+inline constexpr col_major_t col_major{};
+
+namespace detail {
+#if defined(EIGEN_WORLD_VERSION)
+/// A 4 x 4 (or 3 x 4, bottom row implied) Eigen matrix or expression, read element by
+/// element, so its storage order does not matter; double is rounded to float.
+template <class Derived>
+std::array<float, 16> row_major_from_eigen(const Eigen::MatrixBase<Derived> &m) noexcept
+{
+    static_assert((Derived::RowsAtCompileTime == 4 || Derived::RowsAtCompileTime == 3) &&
+                      Derived::ColsAtCompileTime == 4,
+                  "ri: a transform is a 4 x 4 (or 3 x 4 affine) matrix");
+    std::array<float, 16> out{0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f,
+                              0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 1.0f};
+    for (int r = 0; r < static_cast<int>(Derived::RowsAtCompileTime); ++r) {
+        for (int c = 0; c < 4; ++c) {
+            out[static_cast<std::size_t>(4 * r + c)] = static_cast<float>(m(r, c));
+        }
+    }
+    return out;
+}
+#endif
+} // namespace detail
 
 class GridRef;
 
@@ -367,6 +415,50 @@ public:
     {
         return detail::set(ri_grid_set_pose_matrix(grid_, row_major.data()), ec);
     }
+    /// The same, saying the layout: ri::row_major or ri::col_major (Eigen's data()).
+    bool set_extrinsics(row_major_t, const std::array<float, 16> &m, std::error_code &ec) noexcept
+    {
+        return detail::set(ri_grid_set_extrinsics_matrix(grid_, m.data()), ec);
+    }
+    bool set_extrinsics(col_major_t, const std::array<float, 16> &m, std::error_code &ec) noexcept
+    {
+        return detail::set(ri_grid_set_extrinsics_matrix_col_major(grid_, m.data()), ec);
+    }
+    bool set_pose(row_major_t, const std::array<float, 16> &m, std::error_code &ec) noexcept
+    {
+        return detail::set(ri_grid_set_pose_matrix(grid_, m.data()), ec);
+    }
+    bool set_pose(col_major_t, const std::array<float, 16> &m, std::error_code &ec) noexcept
+    {
+        return detail::set(ri_grid_set_pose_matrix_col_major(grid_, m.data()), ec);
+    }
+#if defined(EIGEN_WORLD_VERSION)
+    /// An Eigen 4 x 4 matrix (Matrix4f, Matrix4d, either storage order) or
+    /// transform (Isometry3f/d, Affine3f/d, AffineCompact3f/d).
+    template <class Derived>
+    bool set_extrinsics(const Eigen::MatrixBase<Derived> &m, std::error_code &ec) noexcept
+    {
+        return detail::set(
+            ri_grid_set_extrinsics_matrix(grid_, detail::row_major_from_eigen(m).data()), ec);
+    }
+    template <class S, int Mode, int Options>
+    bool set_extrinsics(const Eigen::Transform<S, 3, Mode, Options> &t,
+                        std::error_code &ec) noexcept
+    {
+        return set_extrinsics(t.matrix(), ec);
+    }
+    template <class Derived>
+    bool set_pose(const Eigen::MatrixBase<Derived> &m, std::error_code &ec) noexcept
+    {
+        return detail::set(ri_grid_set_pose_matrix(grid_, detail::row_major_from_eigen(m).data()),
+                           ec);
+    }
+    template <class S, int Mode, int Options>
+    bool set_pose(const Eigen::Transform<S, 3, Mode, Options> &t, std::error_code &ec) noexcept
+    {
+        return set_pose(t.matrix(), ec);
+    }
+#endif
 #if RI_HPP_EXCEPTIONS
     void set_extrinsics(Translation t, float roll_rad, float pitch_rad, float yaw_rad)
     {
@@ -389,6 +481,40 @@ public:
     {
         detail::check(ri_grid_set_pose_matrix(grid_, row_major.data()), "ri_grid_set_pose_matrix");
     }
+    void set_extrinsics(row_major_t, const std::array<float, 16> &m) { set_extrinsics(m); }
+    void set_extrinsics(col_major_t, const std::array<float, 16> &m)
+    {
+        detail::check(ri_grid_set_extrinsics_matrix_col_major(grid_, m.data()),
+                      "ri_grid_set_extrinsics_matrix_col_major");
+    }
+    void set_pose(row_major_t, const std::array<float, 16> &m) { set_pose(m); }
+    void set_pose(col_major_t, const std::array<float, 16> &m)
+    {
+        detail::check(ri_grid_set_pose_matrix_col_major(grid_, m.data()),
+                      "ri_grid_set_pose_matrix_col_major");
+    }
+#if defined(EIGEN_WORLD_VERSION)
+    template <class Derived>
+    void set_extrinsics(const Eigen::MatrixBase<Derived> &m)
+    {
+        set_extrinsics(detail::row_major_from_eigen(m));
+    }
+    template <class S, int Mode, int Options>
+    void set_extrinsics(const Eigen::Transform<S, 3, Mode, Options> &t)
+    {
+        set_extrinsics(detail::row_major_from_eigen(t.matrix()));
+    }
+    template <class Derived>
+    void set_pose(const Eigen::MatrixBase<Derived> &m)
+    {
+        set_pose(detail::row_major_from_eigen(m));
+    }
+    template <class S, int Mode, int Options>
+    void set_pose(const Eigen::Transform<S, 3, Mode, Options> &t)
+    {
+        set_pose(detail::row_major_from_eigen(t.matrix()));
+    }
+#endif
 #endif
 
     // ----- ingest -----------------------------------------------------------------
@@ -715,8 +841,17 @@ private:
 /// A grid that owns its storage (aligned new; released in the destructor). Move-only:
 /// a grid's cells are found through a pointer into its own storage, so a byte copy
 /// would alias the original.
+///
+/// Empty state: `ri::Grid g;` (and any moved-from or reset() grid) owns nothing,
+/// `!g` is true and handle() is nullptr, so a Grid can be a class member that is set
+/// up later (`grid_ = ri::Grid(25, 20, config);`). Every operation on an empty grid
+/// fails with status::null_argument (the std::error_code overloads set it, the
+/// throwing ones throw ri::error; without exceptions the members that have no
+/// error_code overload abort). Nothing else is ever in this state.
 class Grid : public GridRef {
 public:
+    /// An empty grid (see above); assign a real one to use it.
+    Grid() noexcept = default;
     /// cols x rows cells of config.cell_size_m; cell (0, 0) has its outer corner at
     /// map origin_m. Sets ec (and leaves the grid empty: !grid) on failure.
     Grid(std::uint32_t cols, std::uint32_t rows, const Config &config,
@@ -751,6 +886,13 @@ public:
         return *this;
     }
     ~Grid() = default;
+
+    /// Releases the storage; the grid becomes empty.
+    void reset() noexcept
+    {
+        grid_ = nullptr;
+        storage_.reset();
+    }
 
 private:
     struct aligned_delete {

@@ -720,6 +720,11 @@ unsafe fn matrix_arg<'a>(m: *const f32) -> Result<&'a [f32; 16], ri_status> {
 /// Sets the sensor → vehicle transform from a row-major 4 × 4 matrix `m` (16 floats,
 /// translation in `m[3]`, `m[7]`, `m[11]`, metres). It must be rigid.
 ///
+/// Row-major: `m[4 * row + col]`. Eigen's default storage (and glm's, OpenGL's) is
+/// column-major; pass that to `ri_grid_set_extrinsics_matrix_col_major`. Given here, a
+/// column-major rigid matrix with a translation is refused as not affine, but a pure
+/// rotation would be accepted as its inverse.
+///
 /// Errors: `RI_STATUS_NULL_ARGUMENT`, `RI_STATUS_INVALID_GRID`,
 /// `RI_STATUS_TRANSFORM_NON_FINITE`, `RI_STATUS_TRANSFORM_NOT_AFFINE`,
 /// `RI_STATUS_TRANSFORM_NOT_RIGID` (the grid keeps its old transform).
@@ -774,7 +779,7 @@ pub unsafe extern "C" fn ri_grid_set_pose_rpy(
 }
 
 /// Sets the vehicle → map transform from a row-major 4 × 4 matrix, as
-/// `ri_grid_set_extrinsics_matrix`.
+/// `ri_grid_set_extrinsics_matrix` (column-major: `ri_grid_set_pose_matrix_col_major`).
 ///
 /// Errors: as `ri_grid_set_extrinsics_matrix`.
 ///
@@ -788,6 +793,63 @@ pub unsafe extern "C" fn ri_grid_set_pose_matrix(grid: *mut ri_grid, m: *const f
         // SAFETY: the caller's contract.
         let grid = unsafe { grid_mut(grid) }?;
         grid.set_pose(Pose::from_row_major(m)?);
+        Ok(())
+    })
+}
+
+/// Reads 16 floats of a column-major 4 × 4 matrix and returns them row-major.
+///
+/// # Safety
+/// As [`matrix_arg`].
+unsafe fn col_major_matrix_arg(m: *const f32) -> Result<[f32; 16], ri_status> {
+    // SAFETY: the caller's promise.
+    let col_major = unsafe { matrix_arg(m) }?;
+    // Element (row r, column c) is at 4c + r column-major and 4r + c row-major.
+    Ok(core::array::from_fn(|i| col_major[(i % 4) * 4 + i / 4]))
+}
+
+/// Sets the sensor → vehicle transform from a column-major 4 × 4 matrix `m` (16
+/// floats, translation in `m[12]`, `m[13]`, `m[14]`, metres): the layout of Eigen's
+/// `Matrix4f::data()` (and `Isometry3f::matrix().data()`), glm and OpenGL. It must be
+/// rigid. Otherwise as `ri_grid_set_extrinsics_matrix`, which takes row-major.
+///
+/// Errors: as `ri_grid_set_extrinsics_matrix` (the grid keeps its old transform).
+///
+/// # Safety
+/// As `ri_grid_set_extrinsics_matrix`.
+#[no_mangle]
+pub unsafe extern "C" fn ri_grid_set_extrinsics_matrix_col_major(
+    grid: *mut ri_grid,
+    m: *const f32,
+) -> ri_status {
+    guard(|| {
+        // SAFETY: the caller's contract.
+        let m = unsafe { col_major_matrix_arg(m) }?;
+        // SAFETY: the caller's contract.
+        let grid = unsafe { grid_mut(grid) }?;
+        grid.set_extrinsics(Extrinsics::from_row_major(&m)?);
+        Ok(())
+    })
+}
+
+/// Sets the vehicle → map transform from a column-major 4 × 4 matrix, as
+/// `ri_grid_set_extrinsics_matrix_col_major`.
+///
+/// Errors: as `ri_grid_set_extrinsics_matrix`.
+///
+/// # Safety
+/// As `ri_grid_set_extrinsics_matrix`.
+#[no_mangle]
+pub unsafe extern "C" fn ri_grid_set_pose_matrix_col_major(
+    grid: *mut ri_grid,
+    m: *const f32,
+) -> ri_status {
+    guard(|| {
+        // SAFETY: the caller's contract.
+        let m = unsafe { col_major_matrix_arg(m) }?;
+        // SAFETY: the caller's contract.
+        let grid = unsafe { grid_mut(grid) }?;
+        grid.set_pose(Pose::from_row_major(&m)?);
         Ok(())
     })
 }

@@ -208,6 +208,16 @@ fn every_export_refuses_null() {
         assert_eq!(ri_grid_set_extrinsics_matrix(null_mut(), f.as_ptr()), nul);
         assert_eq!(ri_grid_set_pose_matrix(g, null()), nul);
         assert_eq!(ri_grid_set_pose_matrix(null_mut(), f.as_ptr()), nul);
+        assert_eq!(ri_grid_set_extrinsics_matrix_col_major(g, null()), nul);
+        assert_eq!(
+            ri_grid_set_extrinsics_matrix_col_major(null_mut(), f.as_ptr()),
+            nul
+        );
+        assert_eq!(ri_grid_set_pose_matrix_col_major(g, null()), nul);
+        assert_eq!(
+            ri_grid_set_pose_matrix_col_major(null_mut(), f.as_ptr()),
+            nul
+        );
         let p = f.as_ptr();
         assert_eq!(ri_grid_ingest(null_mut(), p, p, p, 1, 4, &mut stats), nul);
         assert_eq!(ri_grid_ingest(g, null(), p, p, 1, 4, &mut stats), nul);
@@ -669,4 +679,71 @@ fn c_callers_memory_may_be_uninitialised() {
         assert_eq!(sum.assume_init().empty, cells as u32);
     }
     drop(storage);
+}
+
+#[test]
+fn column_major_matrices_are_read_as_column_major() {
+    // A yaw of +90° maps (x, y) to (-y, x) (worked by hand): sensor (0.3, 0.1) goes to
+    // (-0.1, 0.3), plus the translation (0.2, 0.2, 0.5) to (0.1, 0.5): cell (5, 7) of a
+    // 10 × 10 grid of 0.2 m cells from (-1, -1). The inverse rotation gives cell (5, 3).
+    let yaw_t: [f32; 16] = [
+        0.0, 1.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.2, 0.2, 0.5, 1.0,
+    ];
+    let mut yaw = yaw_t;
+    (yaw[12], yaw[13], yaw[14]) = (0.0, 0.0, 0.0);
+    let c = unsafe { ri_config_default() };
+    let count = |g: *mut ri_grid, col: u32, row: u32| {
+        let mut cell = MaybeUninit::<ri_cell>::uninit();
+        assert_eq!(
+            unsafe { ri_grid_cell(g, col, row, cell.as_mut_ptr()) },
+            ri_status::Ok
+        );
+        let cell = unsafe { cell.assume_init() };
+        (cell.count, cell.mean_m)
+    };
+    let probe = |g: *mut ri_grid| {
+        let xyz: Vec<f32> = (0..40)
+            .flat_map(|i| [0.3, 0.1, if i % 2 == 0 { -0.01 } else { 0.01 }])
+            .collect();
+        let p = xyz.as_ptr();
+        let mut st = ri_ingest_stats::default();
+        assert_eq!(
+            unsafe { ri_grid_ingest(g, p, p.add(1), p.add(2), 40, 12, &mut st) },
+            ri_status::Ok
+        );
+        assert_eq!(st.accepted, 40);
+    };
+    unsafe {
+        let g = new_grid(10, 10, &c, [-1.0, -1.0]);
+        assert_eq!(
+            ri_grid_set_extrinsics_matrix_col_major(g, yaw_t.as_ptr()),
+            ri_status::Ok
+        );
+        // Read row-major, the translation is the bottom row.
+        assert_eq!(
+            ri_grid_set_extrinsics_matrix(g, yaw_t.as_ptr()),
+            ri_status::TransformNotAffine
+        );
+        probe(g);
+        let (n, mean_m) = count(g, 5, 7);
+        assert_eq!(n, 40);
+        assert!((mean_m - 0.5).abs() < 1e-5, "{mean_m}");
+
+        assert_eq!(ri_grid_clear(g), ri_status::Ok);
+        assert_eq!(
+            ri_grid_set_extrinsics_rpy(g, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0),
+            ri_status::Ok
+        );
+        assert_eq!(
+            ri_grid_set_pose_matrix_col_major(g, yaw.as_ptr()),
+            ri_status::Ok
+        );
+        probe(g);
+        assert_eq!((count(g, 4, 6).0, count(g, 5, 3).0), (40, 0));
+        assert_eq!(ri_grid_clear(g), ri_status::Ok);
+        assert_eq!(ri_grid_set_pose_matrix(g, yaw.as_ptr()), ri_status::Ok);
+        probe(g);
+        assert_eq!((count(g, 4, 6).0, count(g, 5, 3).0), (0, 40));
+        ri_grid_free(g);
+    }
 }

@@ -61,6 +61,12 @@ g++ $STRICT_CXX $SAN -g -O1 -DRI_EXPECTED_VERSION="\"$VERSION\"" $INC \
   tests/cpp/test_ri.cpp "$LIB/libri.a" $SYSLIBS -o "$BUILD/test_ri_cpp"
 "$BUILD/test_ri_cpp"
 
+step "C++17 with <Eigen/Core> first: Eigen matrix and transform overloads, ASan + UBSan"
+# -isystem: Eigen's own headers are not held to this project's -Werror.
+g++ $STRICT_CXX $SAN -g -O1 -isystem /usr/include/eigen3 $INC \
+  tests/cpp/test_eigen.cpp "$LIB/libri.a" $SYSLIBS -o "$BUILD/test_ri_eigen"
+"$BUILD/test_ri_eigen"
+
 step "C++17 without exceptions (-fno-exceptions -fno-rtti): the std::error_code API"
 g++ $STRICT_CXX $SAN -fno-exceptions -fno-rtti -g -O1 $INC \
   tests/cpp/no_exceptions.cpp "$LIB/libri.a" $SYSLIBS -o "$BUILD/test_ri_noexcept"

@@ -545,6 +545,86 @@ static void test_transforms(void)
     ri_grid_free(g);
 }
 
+/* 40 points at sensor (0.3, 0.1, +-0.01 m) into g (10 x 10 cells of 0.2 m from map
+ * (-1, -1)); returns the accepted count. */
+static uint64_t ingest_col_major_probe(ri_grid *g)
+{
+    float xyz[3 * 40];
+    ri_ingest_stats st;
+    int i;
+    for (i = 0; i < 40; i++) {
+        xyz[3 * i] = 0.3f;
+        xyz[3 * i + 1] = 0.1f;
+        xyz[3 * i + 2] = (i % 2) ? 0.01f : -0.01f;
+    }
+    memset(&st, 0, sizeof st);
+    CHECK_STATUS(ri_grid_ingest(g, xyz, xyz + 1, xyz + 2, 40, 12, &st), RI_STATUS_OK);
+    return st.accepted;
+}
+
+/* Column-major matrices (Eigen's storage) go through the _col_major functions. The
+ * expected cells are worked by hand, not by the library: a yaw of +90 degrees maps
+ * (x, y) to (-y, x). */
+static void test_col_major(void)
+{
+    ri_config c = ri_config_default();
+    ri_grid *g = NULL;
+    ri_cell cell;
+    /* Yaw +90, translation (0.2, 0.2, 0.5): columns are R e_x = (0, 1, 0),
+     * R e_y = (-1, 0, 0), R e_z = (0, 0, 1), then t. */
+    const float yaw_t[16] = {0, 1, 0, 0, -1, 0, 0, 0, 0, 0, 1, 0, 0.2f, 0.2f, 0.5f, 1};
+    /* The same rotation without translation. */
+    const float yaw[16] = {0, 1, 0, 0, -1, 0, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};
+    float bad[16];
+    CHECK_STATUS(ri_grid_new(10, 10, &c, -1.0f, -1.0f, &g), RI_STATUS_OK);
+    if (!g) {
+        return;
+    }
+    CHECK_STATUS(ri_grid_set_extrinsics_matrix_col_major(NULL, yaw_t), RI_STATUS_NULL_ARGUMENT);
+    CHECK_STATUS(ri_grid_set_pose_matrix_col_major(NULL, yaw_t), RI_STATUS_NULL_ARGUMENT);
+    CHECK_STATUS(ri_grid_set_extrinsics_matrix_col_major(g, NULL), RI_STATUS_NULL_ARGUMENT);
+    CHECK_STATUS(ri_grid_set_pose_matrix_col_major(g, NULL), RI_STATUS_NULL_ARGUMENT);
+
+    /* Extrinsics: sensor (0.3, 0.1, z) -> R p = (-0.1, 0.3, z) -> + t = (0.1, 0.5, z + 0.5)
+     * -> cell (floor(1.1 / 0.2), floor(1.5 / 0.2)) = (5, 7), mean elevation 0.5 m. */
+    CHECK_STATUS(ri_grid_set_extrinsics_matrix_col_major(g, yaw_t), RI_STATUS_OK);
+    /* Read as row-major, the translation is the bottom row: not affine, refused. */
+    CHECK_STATUS(ri_grid_set_extrinsics_matrix(g, yaw_t), RI_STATUS_TRANSFORM_NOT_AFFINE);
+    memcpy(bad, yaw_t, sizeof bad);
+    bad[3] = 0.5f; /* bottom row, column-major */
+    CHECK_STATUS(ri_grid_set_extrinsics_matrix_col_major(g, bad), RI_STATUS_TRANSFORM_NOT_AFFINE);
+    CHECK_STATUS(ri_grid_set_pose_matrix_col_major(g, bad), RI_STATUS_TRANSFORM_NOT_AFFINE);
+    memcpy(bad, yaw_t, sizeof bad);
+    bad[0] = 0.5f; /* shear */
+    CHECK_STATUS(ri_grid_set_extrinsics_matrix_col_major(g, bad), RI_STATUS_TRANSFORM_NOT_RIGID);
+    bad[0] = NAN;
+    CHECK_STATUS(ri_grid_set_pose_matrix_col_major(g, bad), RI_STATUS_TRANSFORM_NON_FINITE);
+    /* The refused calls left the accepted transform in place. */
+    CHECK(ingest_col_major_probe(g) == 40);
+    CHECK_STATUS(ri_grid_cell(g, 5, 7, &cell), RI_STATUS_OK);
+    CHECK(cell.state == RI_CELL_STATE_VALID && cell.count == 40);
+    CHECK(fabs(cell.mean_m - 0.5) < 1e-5);
+
+    /* Pose, a pure rotation: (0.3, 0.1) -> (-0.1, 0.3) -> cell (4, 6). The inverse
+     * rotation, which the same floats give when read row-major, would put the points at
+     * (0.1, -0.3), cell (5, 3). */
+    CHECK_STATUS(ri_grid_clear(g), RI_STATUS_OK);
+    CHECK_STATUS(ri_grid_set_extrinsics_rpy(g, 0, 0, 0, 0, 0, 0), RI_STATUS_OK);
+    CHECK_STATUS(ri_grid_set_pose_matrix_col_major(g, yaw), RI_STATUS_OK);
+    CHECK(ingest_col_major_probe(g) == 40);
+    CHECK_STATUS(ri_grid_cell(g, 4, 6, &cell), RI_STATUS_OK);
+    CHECK(cell.count == 40 && fabs(cell.mean_m) < 1e-5);
+    CHECK_STATUS(ri_grid_cell(g, 5, 3, &cell), RI_STATUS_OK);
+    CHECK(cell.count == 0);
+    /* The trap the _col_major functions exist for: row-major reading rotates backwards. */
+    CHECK_STATUS(ri_grid_clear(g), RI_STATUS_OK);
+    CHECK_STATUS(ri_grid_set_pose_matrix(g, yaw), RI_STATUS_OK);
+    CHECK(ingest_col_major_probe(g) == 40);
+    CHECK_STATUS(ri_grid_cell(g, 5, 3, &cell), RI_STATUS_OK);
+    CHECK(cell.count == 40);
+    ri_grid_free(g);
+}
+
 static void test_ingest_errors(void)
 {
     ri_config c = ri_config_default();
@@ -925,6 +1005,7 @@ int main(void)
     test_init();
     test_heap();
     test_transforms();
+    test_col_major();
     test_ingest_errors();
     test_layouts_agree();
     test_readouts();

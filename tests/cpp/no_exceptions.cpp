@@ -3,6 +3,7 @@
 #include "ri.hpp"
 
 #include <cstdio>
+#include <utility>
 
 static unsigned passed, failed;
 #define CHECK(c) ((c) ? ++passed : (++failed, std::fprintf(stderr, "FAIL %d: %s\n", __LINE__, #c)))
@@ -34,6 +35,15 @@ int main()
     float h = g.step_height_m(1, 1, 0.95f, ec);
     CHECK(!ec && h > 0.03f && h < 0.05f);
     CHECK(g.summary().valid == 1);
+    // The empty state (default-constructed or moved-from) reports, never crashes.
+    ri::Grid empty;
+    CHECK(!empty);
+    empty.cell(0, 0, ec);
+    CHECK(ec == ri::status::null_argument);
+    ri::Grid moved(std::move(g));
+    CHECK(!g && moved && moved.cell(1, 1, ec).count == 40 && !ec);
+    CHECK(!g.set_pose(ri::col_major, {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1}, ec) &&
+          ec == ri::status::null_argument);
     std::printf("cpp-noexcept: %u passed, %u failed\n", passed, failed);
     return failed == 0 ? 0 : 1;
 }

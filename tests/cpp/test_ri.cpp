@@ -6,12 +6,14 @@
 #include "ri_golden.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <numeric>
 #include <string>
 #include <type_traits>
+#include <utility>
 #include <vector>
 
 namespace {
@@ -300,6 +302,137 @@ void test_in_place()
     CHECK(g.cell(0, 0).count == 1 && g.cell(0, 0).state == ri::cell_state::too_few);
 }
 
+// 40 points at sensor (0.3, 0.1, +-0.01 m), interleaved, returned by value (a temporary).
+std::vector<float> yaw_probe_xyz()
+{
+    std::vector<float> xyz;
+    for (int i = 0; i < 40; ++i) {
+        xyz.insert(xyz.end(), {0.3f, 0.1f, (i % 2) ? 0.01f : -0.01f});
+    }
+    return xyz;
+}
+
+void test_col_major()
+{
+    // Hand-worked as in tests/c/test_ri.c: a yaw of +90 degrees maps (x, y) to (-y, x);
+    // 10 x 10 cells of 0.2 m from map (-1, -1).
+    const std::array<float, 16> yaw_t_cm = {0, 1, 0, 0, -1, 0, 0, 0, 0, 0, 1, 0, 0.2f, 0.2f, 0.5f, 1};
+    const std::array<float, 16> yaw_t_rm = {0, -1, 0, 0.2f, 1, 0, 0, 0.2f, 0, 0, 1, 0.5f, 0, 0, 0, 1};
+    const std::array<float, 16> yaw_cm = {0, 1, 0, 0, -1, 0, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};
+    ri::Grid g(10, 10, ri::default_config(), {-1.0f, -1.0f});
+    std::error_code ec;
+
+    // (0.3, 0.1, z) -> (-0.1, 0.3) + (0.2, 0.2) = (0.1, 0.5), elevation z + 0.5: cell (5, 7).
+    g.set_extrinsics(ri::col_major, yaw_t_cm);
+    CHECK(g.ingest_interleaved(yaw_probe_xyz()).accepted == 40); // a temporary binds
+    ri::Cell c = g.cell(5, 7);
+    CHECK(c.valid() && c.count == 40 && std::fabs(c.mean_m - 0.5f) < 1e-5f);
+    // The same transform given row-major, tagged or not, lands in the same cell.
+    for (int tagged = 0; tagged < 2; ++tagged) {
+        g.clear();
+        g.set_extrinsics(ri::Translation{}, 0, 0, 0);
+        if (tagged) {
+            g.set_extrinsics(ri::row_major, yaw_t_rm);
+        } else {
+            g.set_extrinsics(yaw_t_rm);
+        }
+        g.ingest_interleaved(yaw_probe_xyz());
+        CHECK(g.cell(5, 7).count == 40);
+    }
+    // Column-major floats given as row-major: the translation is the bottom row.
+    CHECK(!g.set_extrinsics(yaw_t_cm, ec) && ec == ri::status::transform_not_affine);
+    CHECK(throws_status([&] { g.set_extrinsics(ri::row_major, yaw_t_cm); }) ==
+          ri::status::transform_not_affine);
+    CHECK(g.set_extrinsics(ri::col_major, yaw_t_cm, ec) && !ec);
+
+    // Pose, pure rotation: cell (4, 6); the inverse rotation would give cell (5, 3).
+    g.clear();
+    g.set_extrinsics(ri::Translation{}, 0, 0, 0);
+    CHECK(g.set_pose(ri::col_major, yaw_cm, ec) && !ec);
+    g.ingest_interleaved(yaw_probe_xyz());
+    CHECK(g.cell(4, 6).count == 40 && g.cell(5, 3).count == 0);
+    g.clear();
+    g.set_pose(ri::row_major, yaw_cm); // the trap: rotates backwards
+    g.ingest_interleaved(yaw_probe_xyz());
+    CHECK(g.cell(5, 3).count == 40 && g.cell(4, 6).count == 0);
+    std::array<float, 16> shear = yaw_cm;
+    shear[0] = 0.5f;
+    CHECK(throws_status([&] { g.set_pose(ri::col_major, shear); }) ==
+          ri::status::transform_not_rigid);
+    CHECK(!g.set_pose(ri::col_major, shear, ec) && ec == ri::status::transform_not_rigid);
+}
+
+// A class that holds a grid it sets up later: the reason ri::Grid has an empty state.
+class Mapper {
+public:
+    void start(std::uint32_t cols, std::uint32_t rows) { grid_ = ri::Grid(cols, rows); }
+    void stop() { grid_.reset(); }
+    const ri::Grid &grid() const { return grid_; }
+
+private:
+    ri::Grid grid_;
+};
+
+void test_empty_grid_and_temporaries()
+{
+    static_assert(std::is_nothrow_default_constructible<ri::Grid>::value, "empty state");
+    ri::Grid empty;
+    CHECK(!empty && empty.handle() == nullptr);
+    std::error_code ec;
+    CHECK(!empty.set_extrinsics(ri::Translation{}, 0, 0, 0, ec) && ec == ri::status::null_argument);
+    CHECK(empty.ingest_interleaved(yaw_probe_xyz(), ec).accepted == 0 &&
+          ec == ri::status::null_argument);
+    (void)empty.cell(0, 0, ec);
+    CHECK(ec == ri::status::null_argument);
+    CHECK(throws_status([&] { (void)empty.summary(); }) == ri::status::null_argument);
+    CHECK(throws_status([&] { (void)empty.cells(); }) == ri::status::null_argument);
+    CHECK(throws_status([&] { empty.clear(); }) == ri::status::null_argument);
+
+    Mapper m;
+    CHECK(!m.grid());
+    m.start(4, 3);
+    CHECK(m.grid() && m.grid().cols() == 4 && m.grid().rows() == 3);
+    m.stop();
+    CHECK(!m.grid());
+
+    // Moved-from is the same empty state; the moved-to grid keeps the cells.
+    ri::Grid a(4, 3, ri::default_config(), {0.0f, -0.3f});
+    std::vector<float> xyz;
+    for (int i = 0; i < 40; ++i) {
+        xyz.insert(xyz.end(), {0.25f, 0.0f, (i % 2) ? 0.01f : -0.01f});
+    }
+    a.ingest_interleaved(xyz);
+    ri::Grid b(std::move(a));
+    CHECK(!a && b && b.cell(1, 1).count == 40);
+    a = std::move(b);
+    CHECK(a && !b && a.cell(1, 1).count == 40);
+
+    // Temporaries bind to spans of const elements only (an output into a temporary
+    // would be lost); lvalues bind to both.
+    static_assert(std::is_constructible<ri::span<const float>, std::vector<float>>::value, "");
+    static_assert(std::is_constructible<ri::span<const float>, const std::vector<float> &>::value,
+                  "");
+    static_assert(!std::is_constructible<ri::span<float>, std::vector<float>>::value, "");
+    static_assert(std::is_constructible<ri::span<float>, std::vector<float> &>::value, "");
+    static_assert(!std::is_constructible<ri::span<float>, const std::vector<float> &>::value, "");
+    static_assert(!std::is_constructible<ri::span<const float>, std::vector<double>>::value, "");
+    // Planar temporaries: x = 0.25 m, y = 0, z = +-0.01 m, 40 points, cell (1, 1).
+    auto planar = [](float v0, float v1) {
+        std::vector<float> v;
+        for (int i = 0; i < 40; ++i) {
+            v.push_back((i % 2) ? v1 : v0);
+        }
+        return v;
+    };
+    a.clear();
+    ri::IngestStats st = a.ingest_planar(planar(0.25f, 0.25f), planar(0.0f, 0.0f),
+                                         planar(-0.01f, 0.01f));
+    CHECK(st.accepted == 40 && a.cell(1, 1).count == 40);
+    // std::array temporaries and the error_code overload too.
+    st = a.ingest_interleaved(std::array<float, 6>{0.25f, 0.0f, 0.0f, 0.25f, 0.0f, 0.0f}, ec);
+    CHECK(!ec && st.accepted == 2 && a.cell(1, 1).count == 42);
+}
+
 } // namespace
 
 int main()
@@ -307,6 +440,8 @@ int main()
     test_errors();
     test_grid();
     test_in_place();
+    test_col_major();
+    test_empty_grid_and_temporaries();
     test_golden();
     std::printf("cpp-api: %u passed, %u failed\n", passed, failed);
     return failed == 0 ? 0 : 1;
