@@ -5,8 +5,8 @@
 
 use crate::drive::simulate;
 use crate::error::CliError;
-use crate::gridding::{config, grid_cloud, place_grid};
-use crate::map_cmd::{load, InputArgs};
+use crate::gridding::{config, map_file};
+use crate::map_cmd::{map_options, InputArgs};
 use crate::output::{check_writable, write_all_atomic};
 use crate::progress::Progress;
 use clap::Args;
@@ -182,20 +182,27 @@ struct Row {
 fn study_file(args: &CellsizeArgs, path: &PathBuf) -> Result<Vec<Row>, CliError> {
     let size = std::fs::metadata(path).map(|m| m.len()).unwrap_or(0);
     let progress = Progress::new(size, !args.input.quiet);
-    let loaded = load(path, &args.input, &progress);
-    progress.finish();
-    let (cloud, _) = loaded?;
-    let sensor = args.sensor.unwrap_or(match args.forward {
-        Forward::PosX => [cloud.min_m[0], 0.0],
-        Forward::NegX => [cloud.max_m[0], 0.0],
-        Forward::PosY => [0.0, cloud.min_m[1]],
-        Forward::NegY => [0.0, cloud.max_m[1]],
-    });
     let mut rows = Vec::new();
+    // One streamed pass per cell size: memory stays that of one map.
     for &cell in &args.sizes {
-        let cfg = config(cell, args.clearance, args.min_points)?;
-        let place = place_grid(&cloud, cell, args.input.bounds)?;
-        let (map, _) = grid_cloud::<Welford>(&cloud, cfg, place, &mut |_, _| {})?;
+        config(cell, args.clearance, args.min_points)?;
+        let options = map_options(&args.input, cell, args.clearance, args.min_points);
+        let mapped = map_file(path, &args.input, &options, &progress);
+        let (survey, _) = match mapped {
+            Ok(m) => m,
+            Err(e) => {
+                progress.finish();
+                return Err(e);
+            }
+        };
+        let map = survey.layers;
+        let [w, h] = map.extent_m();
+        let sensor = args.sensor.unwrap_or(match args.forward {
+            Forward::PosX => [map.corner_m[0], 0.0],
+            Forward::NegX => [map.corner_m[0] + w, 0.0],
+            Forward::PosY => [0.0, map.corner_m[1]],
+            Forward::NegY => [0.0, map.corner_m[1] + h],
+        });
         let (received, valid) = received_and_valid(&map);
         rows.push(Row {
             cell_m: cell,
@@ -205,6 +212,7 @@ fn study_file(args: &CellsizeArgs, path: &PathBuf) -> Result<Vec<Row>, CliError>
             map,
         });
     }
+    progress.finish();
     Ok(rows)
 }
 

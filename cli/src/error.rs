@@ -21,26 +21,17 @@ pub enum CliError {
         /// What is wrong with it.
         source: ri_io::ReadError,
     },
+    /// The file was read but could not be mapped.
+    #[error("{path}: {source}")]
+    Map {
+        /// The input file.
+        path: PathBuf,
+        /// Why.
+        source: ri_io::MapError,
+    },
     /// An option value makes no sense.
     #[error("{0}")]
     Usage(String),
-    /// The grid the options describe would not fit in memory.
-    #[error(
-        "the grid would have {cols} × {rows} = {cells} cells at {cell_size_m} m; \
-         use a larger --cell or a smaller --bounds (limit {limit} cells)"
-    )]
-    GridTooLarge {
-        /// Columns.
-        cols: u64,
-        /// Rows.
-        rows: u64,
-        /// Cells.
-        cells: u64,
-        /// Cell size.
-        cell_size_m: f64,
-        /// The limit.
-        limit: u64,
-    },
     /// An output could not be produced or written.
     #[error("cannot write {path}: {detail}")]
     Write {

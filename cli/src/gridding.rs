@@ -1,27 +1,21 @@
-//! Point cloud → runtime-sized `ri_core` grid → `MapLayers`.
+//! A point-cloud file → streamed survey map (`ri_io::survey`), and the option parsers
+//! the file commands share.
 
 use crate::error::CliError;
-use ri_core::{Accumulator, Config, GridView, IngestStats};
-use ri_io::{MapLayers, PointCloud};
+use crate::map_cmd::InputArgs;
+use crate::progress::Progress;
+use ri_core::Config;
+use ri_io::{ClassSet, Format, MapOptions, PointSource, ReadOptions, SurveyMap};
+use std::fs::File;
+use std::io::{BufReader, Read, Seek, SeekFrom};
+use std::path::Path;
 
-/// Beyond this many cells the grid's memory (16 bytes a `Welford` cell, 52 a
-/// `PlaneFit` one) and the pictures get unreasonable for a desktop tool: 25 M cells is
-/// 400 MB (1.3 GB detrended).
-pub const MAX_CELLS: u64 = 25_000_000;
+/// Beyond this many cells the grid's memory and the pictures get unreasonable for a
+/// desktop tool (see `ri_io::survey::DEFAULT_MAX_CELLS`).
+pub const MAX_CELLS: u64 = ri_io::survey::DEFAULT_MAX_CELLS;
 
-/// Points ingested per call, so the progress bar moves on big files.
-const CHUNK_POINTS: usize = 1 << 18;
-
-/// A grid placement in world (input) coordinates.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct WorldGrid {
-    /// World x, y of cell (0, 0)'s outer corner.
-    pub corner_m: [f64; 2],
-    /// Columns along x.
-    pub cols: u32,
-    /// Rows along y.
-    pub rows: u32,
-}
+/// Bytes a file is read in: large sequential reads, a bounded buffer.
+const READ_BUFFER_BYTES: usize = 1 << 20;
 
 /// Parses `xmin,ymin,xmax,ymax`.
 pub fn parse_bounds(s: &str) -> Result<[f64; 4], String> {
@@ -42,46 +36,28 @@ pub fn parse_bounds(s: &str) -> Result<[f64; 4], String> {
     }
 }
 
-/// Where the grid goes: `bounds` exactly when given, else the data's extent snapped
-/// outward to whole multiples of the cell size in world coordinates, so maps of
-/// neighbouring files share cell edges the way GIS rasters do.
-pub fn place_grid(
-    cloud: &PointCloud,
-    cell_size_m: f64,
-    bounds: Option<[f64; 4]>,
-) -> Result<WorldGrid, CliError> {
-    let (corner, far) = match bounds {
-        Some([x0, y0, x1, y1]) => ([x0, y0], [x1, y1]),
-        None => {
-            let c = [
-                (cloud.min_m[0] / cell_size_m).floor() * cell_size_m,
-                (cloud.min_m[1] / cell_size_m).floor() * cell_size_m,
-            ];
-            // A point exactly on the far edge still needs a cell: hence floor + 1.
-            let f = [
-                c[0] + ((cloud.max_m[0] - c[0]) / cell_size_m).floor() * cell_size_m + cell_size_m,
-                c[1] + ((cloud.max_m[1] - c[1]) / cell_size_m).floor() * cell_size_m + cell_size_m,
-            ];
-            (c, f)
-        }
-    };
-    let cols = ((far[0] - corner[0]) / cell_size_m).ceil().max(1.0);
-    let rows = ((far[1] - corner[1]) / cell_size_m).ceil().max(1.0);
-    let cells = cols * rows;
-    if !cells.is_finite() || cells > MAX_CELLS as f64 {
-        return Err(CliError::GridTooLarge {
-            cols: cols as u64,
-            rows: rows as u64,
-            cells: cells as u64,
-            cell_size_m,
-            limit: MAX_CELLS,
-        });
+/// Parses `min,max` elevations.
+pub fn parse_z_range(s: &str) -> Result<[f64; 2], String> {
+    let v: Vec<f64> = s
+        .split(',')
+        .map(|t| t.trim().parse::<f64>())
+        .collect::<Result<_, _>>()
+        .map_err(|_| format!("expected MIN,MAX elevations in metres, got {s:?}"))?;
+    match v[..] {
+        [lo, hi] if lo.is_finite() && hi.is_finite() && lo <= hi => Ok([lo, hi]),
+        _ => Err(format!(
+            "expected MIN,MAX finite elevations with MIN <= MAX, got {s:?}"
+        )),
     }
-    Ok(WorldGrid {
-        corner_m: corner,
-        cols: cols as u32,
-        rows: rows as u32,
-    })
+}
+
+/// A positive finite number of metres (cell size, clearance).
+pub fn parse_positive_m(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
+        Ok(v) => Err(format!("must be a finite number > 0 (metres), got {v}")),
+        Err(_) => Err(format!("expected a number of metres, got {s:?}")),
+    }
 }
 
 /// The RI parameters, checked by `ri_core`.
@@ -96,34 +72,64 @@ pub fn config(cell_size_m: f64, clearance_m: f64, min_points: u32) -> Result<Con
     Ok(c)
 }
 
-/// Bins every point of `cloud` into a grid of `A` cells at `place` and reads it out:
-/// `Welford` for the paper's RI, `PlaneFit` for roughness about each cell's slope.
-pub fn grid_cloud<A: Accumulator>(
-    cloud: &PointCloud,
-    config: Config,
-    place: WorldGrid,
-    progress: &mut dyn FnMut(u64, u64),
-) -> Result<(MapLayers, IngestStats), CliError> {
-    let mut cells = vec![A::EMPTY; place.cols as usize * place.rows as usize];
-    // The grid lives in the cloud's local frame; its corner is moved there in f64
-    // before it becomes f32, like the points.
-    let corner_local = [
-        (place.corner_m[0] - cloud.origin_m[0]) as f32,
-        (place.corner_m[1] - cloud.origin_m[1]) as f32,
-    ];
-    let mut grid =
-        GridView::with_storage(&mut cells[..], place.cols, place.rows, config, corner_local)
-            .map_err(|e| CliError::Usage(format!("cannot build the grid: {e}")))?;
-    let mut stats = IngestStats::default();
-    let total = cloud.len() as u64;
-    let mut done = 0u64;
-    for chunk in cloud.xyz_m.chunks(3 * CHUNK_POINTS) {
-        stats += grid
-            .ingest_xyz(chunk)
-            .map_err(|e| CliError::Usage(format!("cannot ingest points: {e}")))?;
-        done += (chunk.len() / 3) as u64;
-        progress(done, total);
+/// Worker threads for `--threads 0` (the default): every core the process may use.
+pub fn threads(requested: usize) -> usize {
+    if requested > 0 {
+        return requested;
     }
-    let map = MapLayers::from_grid(&grid, cloud.origin_m);
-    Ok((map, stats))
+    std::thread::available_parallelism().map_or(1, |n| n.get())
+}
+
+/// Opens a point-cloud file as a streaming source: the format from its first bytes
+/// (or `--format`, or the extension), never the whole file in memory.
+pub fn open_file(
+    path: &Path,
+    input: &InputArgs,
+) -> Result<(Box<dyn PointSource>, Format), CliError> {
+    let open_err = |source| CliError::Open {
+        path: path.to_owned(),
+        source,
+    };
+    let mut file = File::open(path).map_err(open_err)?;
+    let len_bytes = file.metadata().map_err(open_err)?.len();
+    let mut head = Vec::with_capacity(4096);
+    (&mut file)
+        .take(4096)
+        .read_to_end(&mut head)
+        .map_err(open_err)?;
+    file.seek(SeekFrom::Start(0)).map_err(open_err)?;
+    let parse_err = |source| CliError::Parse {
+        path: path.to_owned(),
+        source,
+    };
+    let name = path.file_name().and_then(|n| n.to_str());
+    let format = match input.format {
+        Some(f) => f,
+        None => Format::detect(name, &head).map_err(parse_err)?,
+    };
+    let options = ReadOptions {
+        up_axis: input.up_axis,
+        las_classes: (!input.class.is_empty()).then(|| ClassSet::from_codes(&input.class)),
+    };
+    let reader = BufReader::with_capacity(READ_BUFFER_BYTES, file);
+    let source =
+        ri_io::open_source(Box::new(reader), len_bytes, format, &options).map_err(parse_err)?;
+    Ok((source, format))
+}
+
+/// Streams a file into a survey map with a progress bar.
+pub fn map_file(
+    path: &Path,
+    input: &InputArgs,
+    options: &MapOptions,
+    progress: &Progress,
+) -> Result<(SurveyMap, Format), CliError> {
+    let (mut source, format) = open_file(path, input)?;
+    progress.stage("mapping");
+    let map = ri_io::map_source(source.as_mut(), options, &mut |d, t| progress.update(d, t))
+        .map_err(|source| CliError::Map {
+            path: path.to_owned(),
+            source,
+        })?;
+    Ok((map, format))
 }

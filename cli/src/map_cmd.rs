@@ -1,13 +1,12 @@
 //! `ri map FILE`: an RI map of a recorded point cloud.
 
 use crate::error::CliError;
-use crate::gridding::{config, grid_cloud, parse_bounds, place_grid};
-use crate::output::{check_writable, write_all_atomic};
+use crate::gridding::{map_file, parse_bounds, parse_positive_m, parse_z_range, threads};
+use crate::output::{check_outputs, write_all_atomic};
 use crate::progress::Progress;
 use clap::Args;
-use ri_core::{PlaneFit, Welford};
-use ri_io::{ClassSet, Format, MapSummary, PngOptions, PointCloud, ReadOptions, UpAxis};
-use std::path::{Path, PathBuf};
+use ri_io::{Format, MapOptions, MapSummary, PngOptions, SurveyMap, UpAxis};
+use std::path::PathBuf;
 use std::time::Instant;
 
 /// Options shared by every command that reads a point-cloud file.
@@ -16,9 +15,19 @@ pub struct InputArgs {
     /// Which input axis points up (becomes the elevation): x, y or z.
     #[arg(long, default_value = "z", value_name = "AXIS")]
     pub up_axis: UpAxis,
-    /// Only cells inside xmin,ymin,xmax,ymax (input coordinates, after --up-axis).
+    /// Only points in the window [xmin, xmax) × [ymin, ymax) (input coordinates, after
+    /// --up-axis); the map's cells are the window snapped outward to whole cells.
     #[arg(long, value_name = "XMIN,YMIN,XMAX,YMAX", value_parser = parse_bounds, allow_hyphen_values = true)]
     pub bounds: Option<[f64; 4]>,
+    /// Elevations accepted, metres in the input's own coordinates (inclusive). Points
+    /// outside are counted and dropped: nodata values (-9999, -3.4e38) and outliers.
+    #[arg(long, value_name = "MIN,MAX", value_parser = parse_z_range, allow_hyphen_values = true,
+          default_value = "-10000,10000")]
+    pub z_range: [f64; 2],
+    /// Worker threads for binning (0 = every core). LAZ decompression also uses every
+    /// core.
+    #[arg(long, default_value_t = 0, value_name = "N")]
+    pub threads: usize,
     /// LAS/LAZ: keep only these classification codes, comma-separated (2 = ground;
     /// surveys also classify trees and roofs, whose spread is not terrain roughness).
     #[arg(long, value_delimiter = ',', value_name = "CODES")]
@@ -42,11 +51,13 @@ fn parse_format(s: &str) -> Result<Format, String> {
 pub struct MapArgs {
     /// Point cloud: LAS/LAZ, PCD (ascii/binary), PLY (ascii/binary), XYZ/CSV text.
     pub file: PathBuf,
-    /// Cell edge length in metres.
-    #[arg(long, default_value_t = 0.2, value_name = "M")]
+    /// Cell edge length in metres; cells are [k·M, (k+1)·M) in the input's coordinates.
+    #[arg(long, default_value_t = 0.2, value_name = "M", value_parser = parse_positive_m,
+          allow_hyphen_values = true)]
     pub cell: f64,
     /// Vehicle ground clearance h in metres (RI = σ / h).
-    #[arg(long, default_value_t = 0.09, value_name = "M")]
+    #[arg(long, default_value_t = 0.09, value_name = "M", value_parser = parse_positive_m,
+          allow_hyphen_values = true)]
     pub clearance: f64,
     /// Points a cell needs for a valid RI.
     #[arg(long, default_value_t = 30, value_name = "N")]
@@ -71,82 +82,72 @@ pub struct MapArgs {
     #[arg(long, value_name = "PATH")]
     pub json: Option<PathBuf>,
     /// Top of the PNG colour scale (default: 1, or higher when the map is rougher).
-    #[arg(long, value_name = "RI")]
+    #[arg(long, value_name = "RI", value_parser = parse_ri_max, allow_hyphen_values = true)]
     pub ri_max: Option<f32>,
 }
 
-/// Reads and parses a point-cloud file, with a progress bar for big ones.
-pub fn load(
-    path: &Path,
+fn parse_ri_max(s: &str) -> Result<f32, String> {
+    match s.trim().parse::<f32>() {
+        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
+        Ok(v) => Err(format!("must be a finite RI > 0, got {v}")),
+        Err(_) => Err(format!("expected a number, got {s:?}")),
+    }
+}
+
+/// The survey-map settings `ri map` and `ri cellsize` share.
+pub fn map_options(
     input: &InputArgs,
-    progress: &Progress,
-) -> Result<(PointCloud, Format), CliError> {
-    let bytes = std::fs::read(path).map_err(|source| CliError::Open {
-        path: path.to_owned(),
-        source,
-    })?;
-    let name = path.file_name().and_then(|n| n.to_str());
-    let parse_err = |source| CliError::Parse {
-        path: path.to_owned(),
-        source,
-    };
-    let format = match input.format {
-        Some(f) => f,
-        None => Format::detect(name, &bytes).map_err(parse_err)?,
-    };
-    progress.stage("reading");
-    let options = ReadOptions {
-        up_axis: input.up_axis,
-        las_classes: (!input.class.is_empty()).then(|| ClassSet::from_codes(&input.class)),
-    };
-    let cloud = ri_io::read_cloud_with_progress(&bytes, format, &options, &mut |d, t| {
-        progress.update(d, t)
-    })
-    .map_err(parse_err)?;
-    Ok((cloud, format))
+    cell_m: f64,
+    clearance_m: f64,
+    min_points: u32,
+) -> MapOptions {
+    MapOptions {
+        cell_size_m: cell_m,
+        clearance_m,
+        min_points,
+        bounds_m: input.bounds,
+        z_range_m: input.z_range,
+        detrend: false,
+        threads: threads(input.threads),
+        max_cells: crate::gridding::MAX_CELLS,
+    }
 }
 
 /// Runs `ri map`.
 pub fn run(args: &MapArgs) -> Result<(), CliError> {
     let started = Instant::now();
-    let cfg = config(args.cell, args.clearance, args.min_points)?;
     let outputs: Vec<&PathBuf> = [&args.png, &args.csv, &args.geotiff, &args.json]
         .into_iter()
         .flatten()
         .collect();
-    // Check the output folders before the (possibly long) read.
-    for p in &outputs {
-        check_writable(p)?;
-    }
+    // Before the (possibly long) read: folders exist, no two outputs share a path,
+    // none is the input.
+    check_outputs(&outputs, &args.file)?;
+    let options = MapOptions {
+        detrend: args.detrend,
+        ..map_options(&args.input, args.cell, args.clearance, args.min_points)
+    };
     let size = std::fs::metadata(&args.file).map(|m| m.len()).unwrap_or(0);
     let progress = Progress::new(size, !args.input.quiet);
-    let loaded = load(&args.file, &args.input, &progress);
-    let (cloud, format) = match loaded {
-        Ok(v) => v,
-        Err(e) => {
-            progress.finish();
-            return Err(e);
-        }
-    };
-    let place = place_grid(&cloud, args.cell, args.input.bounds)?;
-    progress.stage("gridding");
-    let mut on_progress = |d, t| progress.update(d, t);
-    let (map, ingest) = if args.detrend {
-        grid_cloud::<PlaneFit>(&cloud, cfg, place, &mut on_progress)?
-    } else {
-        grid_cloud::<Welford>(&cloud, cfg, place, &mut on_progress)?
-    };
+    let mapped = map_file(&args.file, &args.input, &options, &progress);
     progress.finish();
+    let (survey, format) = mapped?;
+    let map = &survey.layers;
     let elapsed_s = started.elapsed().as_secs_f64();
 
-    let mut summary = MapSummary::from_map(&map);
+    let mut summary = MapSummary::from_map(map);
     summary.input = args.file.display().to_string();
     summary.format = format.name().to_owned();
-    summary.points_read = cloud.len() as u64 + cloud.non_finite;
-    summary.non_finite = cloud.non_finite + ingest.non_finite;
-    summary.out_of_grid = ingest.out_of_grid;
-    summary.accepted = ingest.accepted;
-    summary.epsg = cloud.geo_keys.as_ref().and_then(|k| k.epsg());
+    let c = survey.counts;
+    summary.points_read = c.points_in + survey.filtered;
+    summary.class_filtered = survey.filtered;
+    summary.non_finite = c.non_finite;
+    summary.elevation_out_of_range = c.elevation_out_of_range;
+    summary.out_of_grid = c.outside_bounds;
+    summary.cell_full = c.cell_full;
+    summary.accepted = c.accepted;
+    summary.threads = survey.threads;
+    summary.epsg = survey.info.geo_keys.as_ref().and_then(|k| k.epsg());
     summary.elapsed_s = elapsed_s;
 
     let mut files = Vec::new();
@@ -165,21 +166,22 @@ pub fn run(args: &MapArgs) -> Result<(), CliError> {
             title: Some(title),
             ..PngOptions::default()
         };
-        let bytes = ri_io::render_png(&map, &opts).map_err(|e| CliError::Write {
+        let bytes = ri_io::render_png(map, &opts).map_err(|e| CliError::Write {
             path: p.clone(),
             detail: e.to_string(),
         })?;
         files.push((p.clone(), bytes));
     }
     if let Some(p) = &args.csv {
-        files.push((p.clone(), ri_io::write_csv(&map)));
+        files.push((p.clone(), ri_io::write_csv(map)));
     }
     if let Some(p) = &args.geotiff {
-        let bytes =
-            ri_io::write_geotiff(&map, cloud.geo_keys.as_ref()).map_err(|e| CliError::Write {
+        let bytes = ri_io::write_geotiff(map, survey.info.geo_keys.as_ref()).map_err(|e| {
+            CliError::Write {
                 path: p.clone(),
                 detail: e.to_string(),
-            })?;
+            }
+        })?;
         files.push((p.clone(), bytes));
     }
     if let Some(p) = &args.json {
@@ -187,7 +189,7 @@ pub fn run(args: &MapArgs) -> Result<(), CliError> {
     }
     write_all_atomic(&files)?;
 
-    print_summary(&summary, &map, &cloud);
+    print_summary(&summary, &survey);
     for (p, _) in &files {
         println!("wrote {}", p.display());
     }
@@ -201,27 +203,50 @@ fn opt(v: Option<f64>) -> String {
     v.map_or_else(|| "-".to_owned(), |v| format!("{v:.3}"))
 }
 
-fn print_summary(s: &MapSummary, map: &ri_io::MapLayers, cloud: &PointCloud) {
+fn print_summary(s: &MapSummary, survey: &SurveyMap) {
+    let map = &survey.layers;
     println!(
         "input      {} ({}, {} points)",
         s.input, s.format, s.points_read
     );
     println!(
-        "extent     x {:.3} .. {:.3}  y {:.3} .. {:.3}  z {:.3} .. {:.3} m",
-        cloud.min_m[0],
-        cloud.max_m[0],
-        cloud.min_m[1],
-        cloud.max_m[1],
-        cloud.min_m[2],
-        cloud.max_m[2]
+        "grid       {} × {} cells of {} m from ({}, {}), {} thread{}",
+        s.cols,
+        s.rows,
+        s.cell_size_m,
+        s.corner_m[0],
+        s.corner_m[1],
+        s.threads,
+        if s.threads == 1 { "" } else { "s" }
     );
+    let mut rejected = Vec::new();
+    if s.class_filtered > 0 {
+        rejected.push(format!("{} of other classes", s.class_filtered));
+    }
+    if s.non_finite > 0 {
+        rejected.push(format!("{} non-finite", s.non_finite));
+    }
+    if s.elevation_out_of_range > 0 {
+        rejected.push(format!(
+            "{} with elevation outside --z-range (nodata or outliers)",
+            s.elevation_out_of_range
+        ));
+    }
+    if s.out_of_grid > 0 {
+        rejected.push(format!("{} outside --bounds", s.out_of_grid));
+    }
+    if s.cell_full > 0 {
+        rejected.push(format!("{} in full cells", s.cell_full));
+    }
     println!(
-        "grid       {} × {} cells of {} m from ({:.3}, {:.3})",
-        s.cols, s.rows, s.cell_size_m, s.corner_m[0], s.corner_m[1]
-    );
-    println!(
-        "points     {} accepted, {} outside the grid, {} non-finite",
-        s.accepted, s.out_of_grid, s.non_finite
+        "points     {} accepted{}{}",
+        s.accepted,
+        if rejected.is_empty() {
+            ""
+        } else {
+            ", rejected: "
+        },
+        rejected.join(", ")
     );
     let st = &s.stats;
     println!(

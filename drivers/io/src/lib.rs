@@ -21,11 +21,16 @@ mod cloud;
 mod font;
 mod map;
 mod read;
+pub mod survey;
 mod write;
 
 pub use cloud::{GeoKeys, PointCloud, UpAxis};
 pub use map::{percentile_sorted, CellKind, CellRecord, MapLayers, RiStats};
-pub use read::{read_cloud, read_cloud_with_progress, ClassSet, Format, ReadError, ReadOptions};
+pub use read::{
+    open_source, preferred_chunk_points, read_cloud, read_cloud_with_progress, ClassSet, Format,
+    PointSource, ReadError, ReadOptions, ReadSeek, SourceInfo,
+};
+pub use survey::{map_source, MapError, MapOptions, SurveyCounts, SurveyMap};
 pub use write::csv::{write_csv, CSV_HEADER};
 pub use write::geotiff::write_geotiff;
 pub use write::json::{summary_json, MapSummary};

@@ -1,94 +1,366 @@
 //! LAS / LAZ through the `las` crate (LASzip via its `laz` feature).
 
+use super::source::{PointSource, ReadSeek, SourceInfo};
 use super::{Format, ReadError};
 use crate::cloud::GeoKeys;
-use std::io::Cursor;
-
-/// Points per batch: large enough to amortise the call, small enough for a smooth
-/// progress bar.
-const BATCH_POINTS: u64 = 65_536;
+use std::io::{Seek, SeekFrom};
 
 /// LASzip stores a point in several bytes (surveys: 4–8; `Topography.laz` 7.3); eight
 /// points per byte is far beyond any real compression ratio, so a header claiming more
 /// is corrupt.
 const MAX_LAZ_POINTS_PER_BYTE: u64 = 8;
 
-pub(super) fn read(
-    bytes: &[u8],
+/// Points decompressed per call for LAZ: many LASzip chunks (50 000 points each by
+/// default) at once, so the parallel decompressor has work for every core.
+pub(super) const LAZ_BATCH_POINTS: usize = 500_000;
+
+/// A LAS/LAZ file read a batch at a time through the `las` crate.
+pub(super) struct LasSource {
+    reader: las::Reader,
+    format: Format,
+    info: SourceInfo,
+    classes: Option<super::ClassSet>,
+    total: u64,
+    done: u64,
+    filtered: u64,
+    batch: las::PointData,
+}
+
+/// Opens a LAS/LAZ stream of `len_bytes` bytes, checking the header's counts against
+/// the bytes present before any point is decoded.
+pub(super) fn open(
+    mut input: Box<dyn ReadSeek>,
+    len_bytes: u64,
     format: Format,
     classes: Option<super::ClassSet>,
-    out: &mut Vec<[f64; 3]>,
-    progress: &mut dyn FnMut(u64, u64),
-) -> Result<Option<GeoKeys>, ReadError> {
-    let malformed = |detail: String| ReadError::Malformed { format, detail };
-    // `las::Reader` wants an owned `'static` source, hence the copy.
-    let mut reader = las::Reader::new(Cursor::new(bytes.to_vec()))
-        .map_err(|e| classify(format, bytes.len(), e.to_string()))?;
+) -> Result<LasSource, ReadError> {
+    let mut head = [0u8; 375];
+    let head_len = read_up_to(&mut input, &mut head).map_err(|e| ReadError::Malformed {
+        format,
+        detail: e.to_string(),
+    })?;
+    let head = head.get(..head_len).unwrap_or(&[]);
+    check_evlrs(&mut input, head, len_bytes, format)?;
+    if head.get(104).is_some_and(|b| b & 0xC0 != 0) {
+        let total = le_u32(head, 107).map(u64::from).unwrap_or(0);
+        let total = match (total, le_u64(head, 247)) {
+            (0, Some(n)) if head.get(25).is_some_and(|&m| m >= 4) => n,
+            (n, _) => n,
+        };
+        check_laszip(&mut input, head, len_bytes, total, format)?;
+    }
+    input
+        .seek(SeekFrom::Start(0))
+        .map_err(|e| ReadError::Malformed {
+            format,
+            detail: e.to_string(),
+        })?;
+    let reader = las::Reader::new(input).map_err(|e| classify(format, len_bytes, e.to_string()))?;
     let header = reader.header().clone();
     let total = header.number_of_points();
     if !header.point_format().is_compressed {
         // Check the size up front so a cut-off download is reported as such, with
         // numbers, instead of as a generic end-of-file deep in the point loop.
         let record = u64::from(header.point_format().len());
-        let start = header_point_offset(bytes).unwrap_or(0);
+        let start = header_point_offset(head).unwrap_or(0);
         let need = start.saturating_add(total.saturating_mul(record));
-        if need > bytes.len() as u64 {
-            let have = (bytes.len() as u64).saturating_sub(start) / record.max(1);
+        if need > len_bytes {
+            let have = len_bytes.saturating_sub(start) / record.max(1);
             return Err(ReadError::Truncated {
                 format,
                 detail: format!(
-                    "header declares {total} points ({need} bytes) but the file has {} bytes \
-                     (room for {have} points)",
-                    bytes.len()
+                    "header declares {total} points ({need} bytes) but the file has {len_bytes} bytes \
+                     (room for {have} points)"
                 ),
             });
         }
-    } else if total > MAX_LAZ_POINTS_PER_BYTE.saturating_mul(bytes.len() as u64) {
+    } else if total > MAX_LAZ_POINTS_PER_BYTE.saturating_mul(len_bytes) {
         // A corrupt count would otherwise have the decompressor turn garbage into
         // billions of points (minutes of work, gigabytes; on wasm an abort).
         return Err(ReadError::Malformed {
             format,
             detail: format!(
-                "header declares {total} points, more than a {}-byte LAZ file can hold \
-                 (at most {MAX_LAZ_POINTS_PER_BYTE} points per compressed byte)",
-                bytes.len()
+                "header declares {total} points, more than a {len_bytes}-byte LAZ file can hold \
+                 (at most {MAX_LAZ_POINTS_PER_BYTE} points per compressed byte)"
             ),
         });
     }
-    // Never reserve more than the file could describe: the count is the file's claim.
-    out.reserve(usize::try_from(total.min(bytes.len() as u64)).unwrap_or(0));
-    let mut done = 0u64;
-    while done < total {
-        let pd = reader.read_points(BATCH_POINTS).map_err(|e| match format {
-            Format::Laz => ReadError::Truncated {
-                format,
-                detail: format!(
-                    "compressed data ends or is corrupt after {done} of {total} points ({e})"
-                ),
-            },
-            _ => malformed(format!("after {done} of {total} points: {e}")),
-        })?;
-        if pd.is_empty() {
+    let b = header.bounds();
+    let info = SourceInfo {
+        declared_points: Some(total),
+        header_extent_m: Some([[b.min.x, b.min.y, b.min.z], [b.max.x, b.max.y, b.max.z]]),
+        geo_keys: geo_keys(&header),
+    };
+    let batch = las::PointDataBuilder::new().for_header(&header).build();
+    Ok(LasSource {
+        reader,
+        format,
+        info,
+        classes,
+        total,
+        done: 0,
+        filtered: 0,
+        batch,
+    })
+}
+
+impl PointSource for LasSource {
+    fn format(&self) -> Format {
+        self.format
+    }
+
+    fn info(&self) -> &SourceInfo {
+        &self.info
+    }
+
+    fn read_chunk(&mut self, out: &mut Vec<[f64; 3]>, max: usize) -> Result<bool, ReadError> {
+        let format = self.format;
+        let (done, total) = (self.done, self.total);
+        let remaining = total - done;
+        if remaining == 0 {
+            return Ok(false);
+        }
+        let want = remaining.min(max.max(1) as u64);
+        let got = self
+            .reader
+            .fill_points(want, &mut self.batch)
+            .map_err(|e| match format {
+                Format::Laz => ReadError::Truncated {
+                    format,
+                    detail: format!(
+                        "compressed data ends or is corrupt after {done} of {total} points ({e})"
+                    ),
+                },
+                _ => ReadError::Malformed {
+                    format,
+                    detail: format!("after {done} of {total} points: {e}"),
+                },
+            })?;
+        if got == 0 || self.batch.is_empty() {
             return Err(ReadError::Truncated {
                 format,
                 detail: format!("only {done} of {total} declared points present"),
             });
         }
-        match classes {
-            None => out.extend(pd.x().zip(pd.y()).zip(pd.z()).map(|((x, y), z)| [x, y, z])),
-            Some(keep) => out.extend(
-                pd.x()
-                    .zip(pd.y())
-                    .zip(pd.z())
-                    .zip(pd.classification())
-                    .filter(|&(_, c)| keep.contains(c))
-                    .map(|(((x, y), z), _)| [x, y, z]),
-            ),
+        // x, y, z from the integer records, scale and offset, in f64.
+        let pd = &self.batch;
+        let xyz = pd.x().zip(pd.y()).zip(pd.z()).map(|((x, y), z)| [x, y, z]);
+        match self.classes {
+            None => out.extend(xyz),
+            Some(keep) => {
+                let before = out.len();
+                out.extend(
+                    xyz.zip(pd.classification())
+                        .filter(|&(_, c)| keep.contains(c))
+                        .map(|(p, _)| p),
+                );
+                self.filtered += pd.len() as u64 - (out.len() - before) as u64;
+            }
         }
-        done += pd.len() as u64;
-        progress(done, total);
+        self.done += pd.len() as u64;
+        Ok(true)
     }
-    Ok(geo_keys(&header))
+
+    fn progress(&self) -> (u64, u64) {
+        (self.done, self.total)
+    }
+
+    fn filtered(&self) -> u64 {
+        self.filtered
+    }
+}
+
+fn le_u16(b: &[u8], at: usize) -> Option<u16> {
+    Some(u16::from_le_bytes(b.get(at..at + 2)?.try_into().ok()?))
+}
+fn le_u32(b: &[u8], at: usize) -> Option<u32> {
+    Some(u32::from_le_bytes(b.get(at..at + 4)?.try_into().ok()?))
+}
+fn le_u64(b: &[u8], at: usize) -> Option<u64> {
+    Some(u64::from_le_bytes(b.get(at..at + 8)?.try_into().ok()?))
+}
+
+/// LAS 1.4 extended VLRs: each length is checked against the file before the `las`
+/// crate sizes a buffer from it (a corrupt u64 length would reserve exabytes and abort).
+fn check_evlrs(
+    input: &mut dyn ReadSeek,
+    head: &[u8],
+    len_bytes: u64,
+    format: Format,
+) -> Result<(), ReadError> {
+    let minor = head.get(25).copied().unwrap_or(0);
+    let header_size = le_u16(head, 94).unwrap_or(0);
+    if minor < 4 || header_size < 375 {
+        return Ok(());
+    }
+    let (Some(mut at), Some(count)) = (le_u64(head, 235), le_u32(head, 243)) else {
+        return Ok(());
+    };
+    if count == 0 {
+        return Ok(());
+    }
+    let bad = |detail: String| ReadError::Malformed { format, detail };
+    let io = |e: std::io::Error| bad(format!("extended VLRs cannot be read ({e})"));
+    for i in 0..count {
+        if at.saturating_add(60) > len_bytes {
+            return Err(bad(format!(
+                "extended VLR {} of {count} would start at byte {at}, past the end of the \
+                 {len_bytes}-byte file",
+                i + 1
+            )));
+        }
+        let mut evlr = [0u8; 60];
+        input.seek(SeekFrom::Start(at)).map_err(io)?;
+        read_up_to(input, &mut evlr).map_err(io)?;
+        let length = le_u64(&evlr, 20).unwrap_or(u64::MAX);
+        let end = at.saturating_add(60).saturating_add(length);
+        if end > len_bytes {
+            return Err(bad(format!(
+                "extended VLR {} of {count} declares {length} bytes, past the end of the \
+                 {len_bytes}-byte file",
+                i + 1
+            )));
+        }
+        at = end;
+    }
+    Ok(())
+}
+
+/// The LASzip VLR and chunk table, checked against the file with the `laz` crate's own
+/// parsers before its decompressor sizes buffers from them: a chunk count of 0xFFFFFFFF
+/// would reserve 64 GB, a chunk of 0xFFFFFFFE points 120 GB, and either aborts the
+/// process. A chunk holds at least one compressed byte and no more points than the
+/// file declares (or than a LASzip chunk of a small file holds: 50 000 by default).
+fn check_laszip(
+    input: &mut dyn ReadSeek,
+    head: &[u8],
+    len_bytes: u64,
+    total_points: u64,
+    format: Format,
+) -> Result<(), ReadError> {
+    const MIN_CAP_POINTS: u64 = 1_000_000;
+    let malformed = |detail: String| ReadError::Malformed { format, detail };
+    let (Some(header_size), Some(count), Some(point_offset)) = (
+        le_u16(head, 94),
+        le_u32(head, 100),
+        header_point_offset(head),
+    ) else {
+        return Ok(());
+    };
+    let io = |e: std::io::Error| ReadError::Truncated {
+        format,
+        detail: format!("the file ends inside its LASzip records ({e})"),
+    };
+    // Find the LASzip VLR among the (small, u16-sized) VLRs.
+    let mut at = u64::from(header_size);
+    let mut laz_vlr = None;
+    for _ in 0..count {
+        if at.saturating_add(54) > len_bytes {
+            return Ok(()); // The las crate reports the truncation.
+        }
+        let mut vlr = [0u8; 54];
+        input.seek(SeekFrom::Start(at)).map_err(io)?;
+        read_up_to(input, &mut vlr).map_err(io)?;
+        let length = le_u16(&vlr, 20).unwrap_or(0);
+        let is_laszip = vlr
+            .get(2..18)
+            .is_some_and(|u| u.starts_with(b"laszip encoded"))
+            && le_u16(&vlr, 18) == Some(22204);
+        if is_laszip {
+            let mut data = vec![0u8; usize::from(length)];
+            if read_up_to(input, &mut data).map_err(io)? < data.len() {
+                return Ok(());
+            }
+            laz_vlr = Some(
+                laz::LazVlr::read_from(&data[..])
+                    .map_err(|e| malformed(format!("LASzip VLR: {e}")))?,
+            );
+            break;
+        }
+        at = at.saturating_add(54).saturating_add(u64::from(length));
+    }
+    let Some(vlr) = laz_vlr else {
+        return Ok(()); // No LASzip VLR: the las crate says so.
+    };
+    let record_len = le_u16(head, 105).map_or(0, u64::from);
+    // Summed here in u64: `LazVlr::items_size` sums u16s and overflows on garbage.
+    let items_len: u64 = vlr.items().iter().map(|i| u64::from(i.size())).sum();
+    if items_len != record_len {
+        return Err(malformed(format!(
+            "the LASzip VLR describes {items_len}-byte points but the header {record_len}-byte \
+             records"
+        )));
+    }
+    let cap_points = MIN_CAP_POINTS.max(total_points);
+    if !vlr.uses_variable_size_chunks() && u64::from(vlr.chunk_size()) > cap_points {
+        return Err(malformed(format!(
+            "the LASzip VLR declares chunks of {} points, more than a {len_bytes}-byte file \
+             can hold",
+            vlr.chunk_size()
+        )));
+    }
+    // The chunk table's entry count, before the table is decoded (and sized from it).
+    let mut word = [0u8; 8];
+    input.seek(SeekFrom::Start(point_offset)).map_err(io)?;
+    if read_up_to(input, &mut word).map_err(io)? < 8 {
+        return Ok(());
+    }
+    let mut table_offset = i64::from_le_bytes(word);
+    if table_offset <= point_offset as i64 && len_bytes >= 8 {
+        // Written by a streaming compressor: the offset is in the file's last 8 bytes.
+        input.seek(SeekFrom::Start(len_bytes - 8)).map_err(io)?;
+        if read_up_to(input, &mut word).map_err(io)? < 8 {
+            return Ok(());
+        }
+        table_offset = i64::from_le_bytes(word);
+    }
+    let Ok(table_offset) = u64::try_from(table_offset) else {
+        return Ok(());
+    };
+    if table_offset <= point_offset || table_offset.saturating_add(8) > len_bytes {
+        return Ok(()); // No usable table: the decompressor reports it.
+    }
+    input.seek(SeekFrom::Start(table_offset)).map_err(io)?;
+    if read_up_to(input, &mut word).map_err(io)? < 8 {
+        return Ok(());
+    }
+    let chunks = u64::from(u32::from_le_bytes([word[4], word[5], word[6], word[7]]));
+    if chunks > len_bytes {
+        return Err(malformed(format!(
+            "the LASzip chunk table declares {chunks} chunks, more than a {len_bytes}-byte file \
+             can hold"
+        )));
+    }
+    // Decode the table and check every entry.
+    input.seek(SeekFrom::Start(point_offset)).map_err(io)?;
+    let table = laz::laszip::ChunkTable::read_from(&mut *input, &vlr)
+        .map_err(|e| malformed(format!("LASzip chunk table: {e}")))?;
+    let mut bytes = 0u64;
+    for (i, entry) in table.as_ref().iter().enumerate() {
+        bytes = bytes.saturating_add(entry.byte_count);
+        if entry.point_count > cap_points || bytes > len_bytes {
+            return Err(malformed(format!(
+                "LASzip chunk {} of {chunks} declares {} points in {} bytes, more than the \
+                 {len_bytes}-byte file holds",
+                i + 1,
+                entry.point_count,
+                entry.byte_count
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// Reads as many bytes as `buf` holds or the input has.
+fn read_up_to(input: &mut dyn ReadSeek, buf: &mut [u8]) -> std::io::Result<usize> {
+    let mut n = 0;
+    while n < buf.len() {
+        match input.read(&mut buf[n..])? {
+            0 => break,
+            k => n += k,
+        }
+    }
+    Ok(n)
 }
 
 /// Offset to point data, bytes 96..100 of the public header block.
@@ -99,12 +371,21 @@ fn header_point_offset(bytes: &[u8]) -> Option<u64> {
 
 /// Header-level failures: a file shorter than its own header is truncated; anything
 /// else is malformed.
-fn classify(format: Format, len: usize, msg: String) -> ReadError {
-    let header_len = 227;
-    if len < header_len || msg.contains("fill whole buffer") || msg.contains("UnexpectedEof") {
+fn classify(format: Format, len: u64, msg: String) -> ReadError {
+    const HEADER_LEN: u64 = 227;
+    if len < HEADER_LEN {
         ReadError::Truncated {
             format,
-            detail: format!("{len} bytes is too short for its header ({msg})"),
+            detail: format!("{len} bytes is too short for its {HEADER_LEN}-byte header ({msg})"),
+        }
+    } else if msg.contains("fill whole buffer") || msg.contains("UnexpectedEof") {
+        let part = match format {
+            Format::Laz => "its variable-length records, point data or LASzip chunk table",
+            _ => "its variable-length records or point data",
+        };
+        ReadError::Truncated {
+            format,
+            detail: format!("the file ends ({len} bytes) before {part} ({msg})"),
         }
     } else {
         ReadError::Malformed {

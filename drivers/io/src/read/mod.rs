@@ -3,10 +3,14 @@
 mod las;
 mod pcd;
 mod ply;
+mod source;
 mod xyz;
+
+pub use source::{PointSource, ReadSeek, SourceInfo};
 
 use crate::cloud::{PointCloud, UpAxis};
 use std::fmt;
+use std::io::Read;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
 /// A point-cloud file format.
@@ -161,14 +165,27 @@ pub enum ReadError {
         /// The fields that were found instead.
         detail: String,
     },
-    /// The file holds no finite point at all.
-    #[error("{format} file contains no finite points ({non_finite} non-finite skipped)")]
+    /// The file holds no finite point at all (or none that passed the class filter).
+    #[error("{format} file contains no finite points{}", no_points_detail(*non_finite, *filtered))]
     NoPoints {
         /// The format being read.
         format: Format,
         /// How many points were NaN or infinite.
         non_finite: u64,
+        /// How many points the classification filter dropped.
+        filtered: u64,
     },
+}
+
+fn no_points_detail(non_finite: u64, filtered: u64) -> String {
+    match (non_finite, filtered) {
+        (0, 0) => String::new(),
+        (n, 0) => format!(" ({n} non-finite skipped)"),
+        (0, f) => format!(" that pass the classification filter ({f} points of other classes)"),
+        (n, f) => format!(
+            " that pass the classification filter ({f} points of other classes, {n} non-finite)"
+        ),
+    }
 }
 
 impl ReadError {
@@ -187,60 +204,75 @@ impl ReadError {
     }
 }
 
-/// Reads a point cloud from bytes in memory.
-pub fn read_cloud(
-    bytes: &[u8],
+/// Opens a streaming reader over `input` (`len_bytes` long: size checks compare the
+/// header's claims with it). LAS/LAZ stream a batch at a time; the other formats are
+/// read whole for now and served in chunks.
+pub fn open_source(
+    mut input: Box<dyn ReadSeek>,
+    len_bytes: u64,
     format: Format,
     options: &ReadOptions,
-) -> Result<PointCloud, ReadError> {
-    read_cloud_with_progress(bytes, format, options, &mut |_, _| {})
+) -> Result<Box<dyn PointSource>, ReadError> {
+    if options.las_classes.is_some() && !matches!(format, Format::Las | Format::Laz) {
+        return Err(ReadError::Malformed {
+            format,
+            detail: "a classification filter (--class) applies to LAS/LAZ only".to_owned(),
+        });
+    }
+    let up = options.up_axis;
+    let classes = options.las_classes;
+    let opened = guard(
+        format,
+        move || -> Result<Box<dyn PointSource>, ReadError> {
+            Ok(match format {
+                Format::Las | Format::Laz => Box::new(Guarded(source::Remapped {
+                    inner: las::open(input, len_bytes, format, classes)?,
+                    up,
+                })),
+                Format::Pcd | Format::Ply | Format::Xyz => {
+                    let mut bytes = Vec::new();
+                    input
+                        .read_to_end(&mut bytes)
+                        .map_err(|e| ReadError::Malformed {
+                            format,
+                            detail: e.to_string(),
+                        })?;
+                    let mut points = Vec::new();
+                    let noop = &mut |_, _| {};
+                    match format {
+                        Format::Pcd => pcd::read(&bytes, &mut points, noop)?,
+                        Format::Ply => ply::read(&bytes, &mut points, noop)?,
+                        _ => xyz::read(&bytes, &mut points, noop)?,
+                    }
+                    Box::new(Guarded(source::Remapped {
+                        inner: source::Buffered {
+                            format,
+                            info: SourceInfo::default(),
+                            points,
+                            next: 0,
+                        },
+                        up,
+                    }))
+                }
+            })
+        },
+    )?;
+    Ok(opened)
 }
 
-/// Reads a point cloud, calling `progress(done, total)` now and then (units are the
-/// reader's own: points or bytes; only the ratio means anything).
-pub fn read_cloud_with_progress(
-    bytes: &[u8],
-    format: Format,
-    options: &ReadOptions,
-    progress: &mut dyn FnMut(u64, u64),
-) -> Result<PointCloud, ReadError> {
-    // The parsers are third-party code; a malformed file must become an error, never a
-    // crash of the CLI (where panics unwind; on wasm they abort regardless).
-    let result = catch_unwind(AssertUnwindSafe(|| {
-        let mut points: Vec<[f64; 3]> = Vec::new();
-        if options.las_classes.is_some() && !matches!(format, Format::Las | Format::Laz) {
-            return Err(ReadError::Malformed {
-                format,
-                detail: "a classification filter applies to LAS/LAZ only".to_owned(),
-            });
-        }
-        let geo_keys = match format {
-            Format::Las | Format::Laz => {
-                las::read(bytes, format, options.las_classes, &mut points, progress)?
-            }
-            Format::Pcd => {
-                pcd::read(bytes, &mut points, progress)?;
-                None
-            }
-            Format::Ply => {
-                ply::read(bytes, &mut points, progress)?;
-                None
-            }
-            Format::Xyz => {
-                xyz::read(bytes, &mut points, progress)?;
-                None
-            }
-        };
-        let cloud = PointCloud::from_world_points(&points, options.up_axis, geo_keys);
-        if cloud.is_empty() {
-            return Err(ReadError::NoPoints {
-                format,
-                non_finite: cloud.non_finite,
-            });
-        }
-        Ok(cloud)
-    }));
-    match result {
+/// The points per chunk a caller should ask `source` for.
+pub fn preferred_chunk_points(format: Format) -> usize {
+    match format {
+        Format::Laz => las::LAZ_BATCH_POINTS,
+        _ => 1 << 16,
+    }
+}
+
+/// Runs third-party parser code so that a panic becomes an error: a malformed file must
+/// never crash the CLI (where panics unwind; on wasm they abort regardless, which is
+/// why the readers bound every size before a parser sees it).
+fn guard<T>(format: Format, f: impl FnOnce() -> Result<T, ReadError>) -> Result<T, ReadError> {
+    match catch_unwind(AssertUnwindSafe(f)) {
         Ok(r) => r,
         Err(payload) => {
             let msg = payload
@@ -254,6 +286,71 @@ pub fn read_cloud_with_progress(
             })
         }
     }
+}
+
+/// A source whose every call runs under [`guard`].
+struct Guarded<S>(S);
+
+impl<S: PointSource> PointSource for Guarded<S> {
+    fn format(&self) -> Format {
+        self.0.format()
+    }
+    fn info(&self) -> &SourceInfo {
+        self.0.info()
+    }
+    fn read_chunk(&mut self, out: &mut Vec<[f64; 3]>, max: usize) -> Result<bool, ReadError> {
+        let format = self.0.format();
+        guard(format, || self.0.read_chunk(out, max))
+    }
+    fn progress(&self) -> (u64, u64) {
+        self.0.progress()
+    }
+    fn filtered(&self) -> u64 {
+        self.0.filtered()
+    }
+}
+
+/// Reads a point cloud from bytes in memory.
+pub fn read_cloud(
+    bytes: &[u8],
+    format: Format,
+    options: &ReadOptions,
+) -> Result<PointCloud, ReadError> {
+    read_cloud_with_progress(bytes, format, options, &mut |_, _| {})
+}
+
+/// Reads a whole point cloud into memory (the page and small tools; `ri map` streams
+/// instead), calling `progress(done, total)` now and then (units are the reader's own:
+/// points or bytes; only the ratio means anything).
+pub fn read_cloud_with_progress(
+    bytes: &[u8],
+    format: Format,
+    options: &ReadOptions,
+    progress: &mut dyn FnMut(u64, u64),
+) -> Result<PointCloud, ReadError> {
+    let len = bytes.len() as u64;
+    let mut source = open_source(
+        Box::new(std::io::Cursor::new(bytes.to_vec())),
+        len,
+        format,
+        options,
+    )?;
+    let chunk = preferred_chunk_points(format);
+    let mut points: Vec<[f64; 3]> = Vec::new();
+    while source.read_chunk(&mut points, chunk)? {
+        let (done, total) = source.progress();
+        progress(done, total);
+    }
+    let geo_keys = source.info().geo_keys.clone();
+    let cloud = PointCloud::from_world_points(&points, UpAxis::Z, geo_keys);
+    if cloud.is_empty() {
+        return Err(ReadError::NoPoints {
+            format,
+            non_finite: cloud.non_finite,
+            filtered: source.filtered(),
+        });
+    }
+    Ok(cloud)
 }
 
 #[cfg(test)]

@@ -13,10 +13,16 @@ pub struct MapSummary {
     pub format: String,
     /// Points read from the file.
     pub points_read: u64,
+    /// Points the LAS classification filter (`--class`) dropped.
+    pub class_filtered: u64,
     /// Points dropped as NaN / infinite.
     pub non_finite: u64,
+    /// Points dropped for an elevation outside `--z-range` (nodata values, outliers).
+    pub elevation_out_of_range: u64,
     /// Points outside the grid (`--bounds`).
     pub out_of_grid: u64,
+    /// Points that reached a cell already holding `u32::MAX` points.
+    pub cell_full: u64,
     /// Points that reached a cell.
     pub accepted: u64,
     /// Grid columns (along x).
@@ -37,6 +43,8 @@ pub struct MapSummary {
     pub epsg: Option<u16>,
     /// Cell counts and RI statistics.
     pub stats: RiStats,
+    /// Worker threads that binned the points.
+    pub threads: usize,
     /// Wall-clock seconds for reading and gridding.
     pub elapsed_s: f64,
 }
@@ -50,8 +58,11 @@ impl MapSummary {
             input: String::new(),
             format: String::new(),
             points_read: 0,
+            class_filtered: 0,
             non_finite: 0,
+            elevation_out_of_range: 0,
             out_of_grid: 0,
+            cell_full: 0,
             accepted: 0,
             cols: map.cols,
             rows: map.rows,
@@ -62,6 +73,7 @@ impl MapSummary {
             far_corner_m: [map.corner_m[0] + w, map.corner_m[1] + h],
             epsg: None,
             stats: map.stats(),
+            threads: 1,
             elapsed_s: 0.0,
         }
     }

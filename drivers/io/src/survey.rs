@@ -1,0 +1,770 @@
+//! Survey maps: points streamed from a file into cells of a world lattice, exact and in
+//! memory that grows with the map, never with the file.
+//!
+//! * **Binning** is decided in `f64` from the input's own coordinates by
+//!   [`ri_core::Lattice`]: cells are `[k·s, (k + 1)·s)`, so maps of neighbouring tiles
+//!   share edges, and a point on an edge lands in the cell above it.
+//! * **Cells** are [`ri_core::Welford64`] (or [`ri_core::PlaneFit`] about each cell's
+//!   corner for `--detrend`): σ agrees with an `f64` two-pass reference to 1e-6 with
+//!   10⁷ points in a cell at UTM-sized coordinates.
+//! * **Memory**: cells live in 64 × 64 tiles created when the first point reaches them,
+//!   so a map needs no extent up front (no first pass, and a stale header cannot drop
+//!   points) and holds only the tiles that have points.
+//! * **Threads**: the reader fills chunks on the calling thread; workers each bin into
+//!   their own [`SurveyGrid`]; the grids are merged with Chan's formula at the end
+//!   (counts identical to one thread; σ equal to rounding).
+
+use std::collections::HashMap;
+use std::sync::mpsc;
+
+use ri_core::{Accumulator, CellState, Config, Lattice, PlaneFit, Welford64};
+
+use crate::map::{CellKind, CellRecord, MapLayers};
+use crate::read::{preferred_chunk_points, PointSource, ReadError, SourceInfo};
+
+/// Cells per tile side.
+const TILE: i64 = 64;
+/// Cells per tile.
+const TILE_CELLS: usize = (TILE * TILE) as usize;
+
+/// Elevations (the input's own z, metres) a survey point may have by default. Nothing on
+/// Earth's surface lies outside ±10 km, while the nodata values files use for missing
+/// returns (−9999, −99999, −3.4e38, 1e30) or a corrupt record would otherwise swamp a
+/// cell's σ — or, as an f32, overflow it.
+pub const DEFAULT_Z_RANGE_M: [f64; 2] = [-10_000.0, 10_000.0];
+
+/// Beyond this many cells a map's memory (32 bytes a cell, 56 detrended, twice during a
+/// merge) and its pictures are unreasonable for a desktop tool: 25 M cells.
+pub const DEFAULT_MAX_CELLS: u64 = 25_000_000;
+
+/// What happened to every point offered to a survey grid. Always
+/// `points_in = non_finite + elevation_out_of_range + outside_bounds + cell_full + accepted`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
+pub struct SurveyCounts {
+    /// Points offered.
+    pub points_in: u64,
+    /// Points with a NaN or infinite coordinate.
+    pub non_finite: u64,
+    /// Points whose elevation is outside the accepted range (nodata values, outliers).
+    pub elevation_out_of_range: u64,
+    /// Points outside `--bounds`, or too far out for `f64` to tell cells apart.
+    pub outside_bounds: u64,
+    /// Points that reached a cell already holding `u32::MAX` points.
+    pub cell_full: u64,
+    /// Points added to a cell.
+    pub accepted: u64,
+}
+
+impl std::ops::AddAssign for SurveyCounts {
+    fn add_assign(&mut self, o: Self) {
+        self.points_in += o.points_in;
+        self.non_finite += o.non_finite;
+        self.elevation_out_of_range += o.elevation_out_of_range;
+        self.outside_bounds += o.outside_bounds;
+        self.cell_full += o.cell_full;
+        self.accepted += o.accepted;
+    }
+}
+
+/// A cell a survey grid can hold.
+pub trait SurveyCell: Accumulator + Send + 'static {
+    /// Adds a point given relative to its cell's lower corner (x, y) and to the map's
+    /// elevation origin (z), metres. `false` when the cell is full.
+    fn push_survey(&mut self, dx_m: f64, dy_m: f64, dz_m: f64) -> bool;
+    /// Mean elevation relative to the elevation origin, in full precision.
+    fn mean_rel_m(&self) -> Option<f64>;
+    /// The roughness σ in full precision.
+    fn std_m(&self) -> Option<f64>;
+}
+
+impl SurveyCell for Welford64 {
+    #[inline]
+    fn push_survey(&mut self, _dx_m: f64, _dy_m: f64, dz_m: f64) -> bool {
+        self.push(dz_m)
+    }
+    fn mean_rel_m(&self) -> Option<f64> {
+        self.mean()
+    }
+    fn std_m(&self) -> Option<f64> {
+        self.std()
+    }
+}
+
+impl SurveyCell for PlaneFit {
+    #[inline]
+    fn push_survey(&mut self, dx_m: f64, dy_m: f64, dz_m: f64) -> bool {
+        // Relative to the cell corner and the map's elevation origin, every value is
+        // small, so f32 keeps sub-millimetre resolution.
+        self.push([dx_m as f32, dy_m as f32, dz_m as f32])
+    }
+    fn mean_rel_m(&self) -> Option<f64> {
+        self.mean_elevation_m().map(f64::from)
+    }
+    fn std_m(&self) -> Option<f64> {
+        self.roughness_std_m().map(f64::from)
+    }
+}
+
+/// A `--bounds` window: points in `[x0, x1) × [y0, y1)`, cells snapped outward.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Window {
+    bounds_m: [f64; 4],
+    cells: [i64; 4],
+}
+
+/// Where a survey grid's cells are and which points it takes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SurveyGeometry {
+    lattice: Lattice,
+    z_origin_m: f64,
+    z_range_m: [f64; 2],
+    window: Option<Window>,
+    max_cells: u64,
+}
+
+/// Why a survey map could not be made.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum MapError {
+    /// The file could not be read.
+    #[error(transparent)]
+    Read(#[from] ReadError),
+    /// A setting is out of range.
+    #[error("{0}")]
+    Settings(String),
+    /// The map would need more cells than allowed.
+    #[error(
+        "the map would need {cols} × {rows} cells of {cell_size_m} m ({}), more than the limit of \
+         {limit}: use a larger --cell or a --bounds window",
+        cells_words(*cols, *rows)
+    )]
+    GridTooLarge {
+        /// Columns needed.
+        cols: u64,
+        /// Rows needed.
+        rows: u64,
+        /// The cell size.
+        cell_size_m: f64,
+        /// The cell limit.
+        limit: u64,
+    },
+    /// No point was accepted.
+    #[error("no point was mapped: {}", no_points_words(counts, *filtered))]
+    NoPoints {
+        /// What happened to the points.
+        counts: SurveyCounts,
+        /// Points the reader's class filter dropped.
+        filtered: u64,
+    },
+}
+
+fn cells_words(cols: u64, rows: u64) -> String {
+    match cols.checked_mul(rows) {
+        Some(n) => format!("{n} cells"),
+        None => "more cells than a 64-bit count holds".to_owned(),
+    }
+}
+
+fn no_points_words(c: &SurveyCounts, filtered: u64) -> String {
+    let mut parts = Vec::new();
+    if filtered > 0 {
+        parts.push(format!("{filtered} of other classes (--class)"));
+    }
+    if c.non_finite > 0 {
+        parts.push(format!("{} non-finite", c.non_finite));
+    }
+    if c.elevation_out_of_range > 0 {
+        parts.push(format!(
+            "{} with elevation outside --z-range",
+            c.elevation_out_of_range
+        ));
+    }
+    if c.outside_bounds > 0 {
+        parts.push(format!("{} outside --bounds", c.outside_bounds));
+    }
+    if parts.is_empty() {
+        "the file holds no points".to_owned()
+    } else {
+        format!(
+            "{} points read, {}",
+            c.points_in + filtered,
+            parts.join(", ")
+        )
+    }
+}
+
+impl SurveyGeometry {
+    /// Cells of `cell_size_m` on the world lattice, points with elevation in
+    /// `z_range_m` (inclusive), within `bounds_m = [xmin, ymin, xmax, ymax)` if given
+    /// (cells snapped outward), at most `max_cells` cells. `z_origin_m` is subtracted
+    /// from elevations before they reach a cell (it matters for `PlaneFit`'s f32).
+    pub fn new(
+        cell_size_m: f64,
+        z_origin_m: f64,
+        z_range_m: [f64; 2],
+        bounds_m: Option<[f64; 4]>,
+        max_cells: u64,
+    ) -> Result<Self, MapError> {
+        let lattice = Lattice::new(cell_size_m)
+            .map_err(|e| MapError::Settings(format!("--cell {cell_size_m}: {e}")))?;
+        if !z_origin_m.is_finite() {
+            return Err(MapError::Settings(
+                "the elevation origin must be finite".into(),
+            ));
+        }
+        let [z0, z1] = z_range_m;
+        if z0.is_nan() || z1.is_nan() || z0 > z1 {
+            return Err(MapError::Settings(format!(
+                "--z-range {z0},{z1}: expected MIN,MAX with MIN <= MAX"
+            )));
+        }
+        let window = match bounds_m {
+            None => None,
+            Some(b) => {
+                let covering = |lo, hi| lattice.cells_covering(lo, hi);
+                let (Some((cx0, cx1)), Some((cy0, cy1))) =
+                    (covering(b[0], b[2]), covering(b[1], b[3]))
+                else {
+                    return Err(MapError::Settings(format!(
+                        "--bounds {},{},{},{}: expected finite xmin,ymin,xmax,ymax with xmax > xmin \
+                         and ymax > ymin",
+                        b[0], b[1], b[2], b[3]
+                    )));
+                };
+                Some(Window {
+                    bounds_m: b,
+                    cells: [cx0, cy0, cx1, cy1],
+                })
+            }
+        };
+        let geometry = SurveyGeometry {
+            lattice,
+            z_origin_m,
+            z_range_m,
+            window,
+            max_cells,
+        };
+        if let Some(w) = window {
+            geometry.check_size(w.cells[0], w.cells[1], w.cells[2] - 1, w.cells[3] - 1)?;
+        }
+        Ok(geometry)
+    }
+
+    /// The cell edge length.
+    pub fn cell_size_m(&self) -> f64 {
+        self.lattice.cell_size_m()
+    }
+
+    /// Refuses a map whose cells `[x0, x1] × [y0, y1]` (inclusive) exceed the limit.
+    fn check_size(&self, x0: i64, y0: i64, x1: i64, y1: i64) -> Result<(), MapError> {
+        let cols = x1.abs_diff(x0).saturating_add(1);
+        let rows = y1.abs_diff(y0).saturating_add(1);
+        if cols.checked_mul(rows).is_none_or(|n| n > self.max_cells) {
+            return Err(MapError::GridTooLarge {
+                cols,
+                rows,
+                cell_size_m: self.cell_size_m(),
+                limit: self.max_cells,
+            });
+        }
+        Ok(())
+    }
+
+    /// Refuses early a map that a header's extent shows cannot fit (no `--bounds`).
+    pub fn check_extent(&self, min_m: [f64; 2], max_m: [f64; 2]) -> Result<(), MapError> {
+        if self.window.is_some() {
+            return Ok(());
+        }
+        let l = &self.lattice;
+        match (
+            l.index_of(min_m[0]),
+            l.index_of(min_m[1]),
+            l.index_of(max_m[0]),
+            l.index_of(max_m[1]),
+        ) {
+            (Some(x0), Some(y0), Some(x1), Some(y1)) if x1 >= x0 && y1 >= y0 => {
+                self.check_size(x0, y0, x1, y1)
+            }
+            // A header without a usable extent (empty file, garbage): let the points
+            // decide.
+            _ => Ok(()),
+        }
+    }
+}
+
+struct Tile<A> {
+    cells: Box<[A]>,
+}
+
+/// A sparse grid of survey cells over the world lattice.
+pub struct SurveyGrid<A: SurveyCell> {
+    geometry: SurveyGeometry,
+    tiles: Vec<Tile<A>>,
+    index: HashMap<[i64; 2], usize>,
+    /// The tile of the previous point: survey points come in scan order, so most
+    /// points land in the same tile as the one before.
+    last: Option<([i64; 2], usize)>,
+    /// Smallest and largest (col, row) lattice index of an accepted point.
+    bbox: Option<[i64; 4]>,
+    counts: SurveyCounts,
+}
+
+impl<A: SurveyCell> SurveyGrid<A> {
+    /// An empty grid.
+    pub fn new(geometry: SurveyGeometry) -> Self {
+        SurveyGrid {
+            geometry,
+            tiles: Vec::new(),
+            index: HashMap::new(),
+            last: None,
+            bbox: None,
+            counts: SurveyCounts::default(),
+        }
+    }
+
+    /// What happened to the points so far.
+    pub fn counts(&self) -> SurveyCounts {
+        self.counts
+    }
+
+    /// The grid's geometry.
+    pub fn geometry(&self) -> &SurveyGeometry {
+        &self.geometry
+    }
+
+    fn tile_index(&mut self, key: [i64; 2], cell: Option<[i64; 2]>) -> Result<usize, MapError> {
+        if let Some((k, i)) = self.last {
+            if k == key {
+                return Ok(i);
+            }
+        }
+        let i = match self.index.get(&key) {
+            Some(&i) => i,
+            None => {
+                if let (None, Some(cell)) = (self.geometry.window, cell) {
+                    let [x0, y0, x1, y1] =
+                        self.bbox.unwrap_or([cell[0], cell[1], cell[0], cell[1]]);
+                    self.geometry.check_size(
+                        x0.min(cell[0]),
+                        y0.min(cell[1]),
+                        x1.max(cell[0]),
+                        y1.max(cell[1]),
+                    )?;
+                }
+                self.tiles.push(Tile {
+                    cells: vec![A::EMPTY; TILE_CELLS].into_boxed_slice(),
+                });
+                let i = self.tiles.len() - 1;
+                self.index.insert(key, i);
+                i
+            }
+        };
+        self.last = Some((key, i));
+        Ok(i)
+    }
+
+    /// Adds world points (input coordinates, map frame, metres). Rejected points are
+    /// counted; only a map that would exceed the cell limit stops the ingest.
+    pub fn push_points(&mut self, points_m: &[[f64; 3]]) -> Result<(), MapError> {
+        for &p in points_m {
+            self.push(p)?;
+        }
+        Ok(())
+    }
+
+    #[inline]
+    fn push(&mut self, [x, y, z]: [f64; 3]) -> Result<(), MapError> {
+        let g = self.geometry;
+        self.counts.points_in += 1;
+        if !(x.is_finite() && y.is_finite() && z.is_finite()) {
+            self.counts.non_finite += 1;
+            return Ok(());
+        }
+        if z < g.z_range_m[0] || z > g.z_range_m[1] {
+            self.counts.elevation_out_of_range += 1;
+            return Ok(());
+        }
+        let (Some(kx), Some(ky)) = (g.lattice.index_of(x), g.lattice.index_of(y)) else {
+            self.counts.outside_bounds += 1;
+            return Ok(());
+        };
+        if let Some(w) = g.window {
+            let b = w.bounds_m;
+            let c = w.cells;
+            let inside = x >= b[0] && x < b[2] && y >= b[1] && y < b[3];
+            if !inside || kx < c[0] || kx >= c[2] || ky < c[1] || ky >= c[3] {
+                self.counts.outside_bounds += 1;
+                return Ok(());
+            }
+        }
+        let key = [kx.div_euclid(TILE), ky.div_euclid(TILE)];
+        let local = (ky.rem_euclid(TILE) * TILE + kx.rem_euclid(TILE)) as usize;
+        let t = self.tile_index(key, Some([kx, ky]))?;
+        let dx = x - g.lattice.edge_m(kx);
+        let dy = y - g.lattice.edge_m(ky);
+        let pushed = self
+            .tiles
+            .get_mut(t)
+            .and_then(|tile| tile.cells.get_mut(local))
+            .is_some_and(|cell| cell.push_survey(dx, dy, z - g.z_origin_m));
+        if pushed {
+            self.counts.accepted += 1;
+            self.bbox = Some(match self.bbox {
+                None => [kx, ky, kx, ky],
+                Some([x0, y0, x1, y1]) => [x0.min(kx), y0.min(ky), x1.max(kx), y1.max(ky)],
+            });
+        } else {
+            self.counts.cell_full += 1;
+        }
+        Ok(())
+    }
+
+    /// Folds `other` (same geometry) into this grid, cell by cell (Chan's merge).
+    pub fn merge(&mut self, other: &SurveyGrid<A>) -> Result<(), MapError> {
+        if other.geometry != self.geometry {
+            return Err(MapError::Settings(
+                "grids of different geometry cannot merge".into(),
+            ));
+        }
+        let bbox = match (self.bbox, other.bbox) {
+            (None, b) | (b, None) => b,
+            (Some(a), Some(b)) => Some([
+                a[0].min(b[0]),
+                a[1].min(b[1]),
+                a[2].max(b[2]),
+                a[3].max(b[3]),
+            ]),
+        };
+        if let (None, Some([x0, y0, x1, y1])) = (self.geometry.window, bbox) {
+            self.geometry.check_size(x0, y0, x1, y1)?;
+        }
+        self.counts += other.counts;
+        self.bbox = bbox;
+        for (key, &j) in &other.index {
+            let Some(src) = other.tiles.get(j) else {
+                continue;
+            };
+            let i = self.tile_index(*key, None)?;
+            if let Some(dst) = self.tiles.get_mut(i) {
+                for (d, s) in dst.cells.iter_mut().zip(src.cells.iter()) {
+                    if !d.merge(s) {
+                        // The combined count would overflow u32: those points stay out.
+                        self.counts.cell_full += u64::from(s.count());
+                        self.counts.accepted -= u64::from(s.count());
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The finished map: the `--bounds` cells, else exactly the cells from the first
+    /// to the last that received a point.
+    pub fn to_layers(&self, clearance_m: f64, min_points: u32) -> Result<MapLayers, MapError> {
+        let g = &self.geometry;
+        let [x0, y0, x1, y1] = match (g.window, self.bbox) {
+            (Some(w), _) => [w.cells[0], w.cells[1], w.cells[2] - 1, w.cells[3] - 1],
+            (None, Some(b)) => b,
+            (None, None) => {
+                return Err(MapError::NoPoints {
+                    counts: self.counts,
+                    filtered: 0,
+                })
+            }
+        };
+        g.check_size(x0, y0, x1, y1)?;
+        let cols = (x1 - x0 + 1) as u32;
+        let rows = (y1 - y0 + 1) as u32;
+        let config = Config {
+            cell_size_m: g.cell_size_m() as f32,
+            clearance_m: clearance_m as f32,
+            min_points,
+        };
+        config
+            .validate()
+            .map_err(|e| MapError::Settings(format!("invalid RI settings: {e}")))?;
+        let mut map = MapLayers::empty(
+            cols,
+            rows,
+            g.cell_size_m(),
+            [g.lattice.edge_m(x0), g.lattice.edge_m(y0)],
+        );
+        map.elevation_origin_m = g.z_origin_m;
+        map.clearance_m = clearance_m;
+        map.min_points = min_points;
+        for (key, &t) in &self.index {
+            let Some(tile) = self.tiles.get(t) else {
+                continue;
+            };
+            for (local, cell) in tile.cells.iter().enumerate() {
+                if cell.count() == 0 {
+                    continue;
+                }
+                let kx = key[0] * TILE + (local as i64 % TILE);
+                let ky = key[1] * TILE + (local as i64 / TILE);
+                if kx < x0 || kx > x1 || ky < y0 || ky > y1 {
+                    continue;
+                }
+                let at = (ky - y0) as usize * cols as usize + (kx - x0) as usize;
+                if let Some(slot) = map.cells.get_mut(at) {
+                    *slot = record(cell, &config, clearance_m);
+                }
+            }
+        }
+        Ok(map)
+    }
+}
+
+/// One cell's read-out. σ and RI come from the f64 cell, rounded once to f32.
+fn record<A: SurveyCell>(cell: &A, config: &Config, clearance_m: f64) -> CellRecord {
+    let mean_m = cell.mean_rel_m().map_or(f32::NAN, |m| m as f32);
+    let std = cell.std_m();
+    let std_m = std.map_or(f32::NAN, |s| s as f32);
+    match CellState::from_accumulator(cell, config) {
+        CellState::Valid { n, .. } => CellRecord {
+            count: n,
+            mean_m,
+            std_m,
+            ri: std.map_or(f32::NAN, |s| (s / clearance_m) as f32),
+            kind: CellKind::Valid,
+        },
+        CellState::TooFew { n } => CellRecord {
+            count: n,
+            mean_m,
+            std_m,
+            ri: f32::NAN,
+            kind: CellKind::TooFew,
+        },
+        CellState::Empty => CellRecord::default(),
+    }
+}
+
+/// How to map a survey.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MapOptions {
+    /// Cell edge length (metres).
+    pub cell_size_m: f64,
+    /// Ground clearance h (metres).
+    pub clearance_m: f64,
+    /// Points a cell needs for an RI.
+    pub min_points: u32,
+    /// Only points in `[xmin, xmax) × [ymin, ymax)`; cells snapped outward.
+    pub bounds_m: Option<[f64; 4]>,
+    /// Elevations accepted (inclusive).
+    pub z_range_m: [f64; 2],
+    /// Roughness about each cell's least-squares plane ([`PlaneFit`]).
+    pub detrend: bool,
+    /// Worker threads (1 = everything on the calling thread).
+    pub threads: usize,
+    /// Largest map, in cells.
+    pub max_cells: u64,
+}
+
+impl Default for MapOptions {
+    fn default() -> Self {
+        MapOptions {
+            cell_size_m: 0.2,
+            clearance_m: 0.09,
+            min_points: 30,
+            bounds_m: None,
+            z_range_m: DEFAULT_Z_RANGE_M,
+            detrend: false,
+            threads: 1,
+            max_cells: DEFAULT_MAX_CELLS,
+        }
+    }
+}
+
+/// A finished survey map.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SurveyMap {
+    /// The cells.
+    pub layers: MapLayers,
+    /// What happened to every point the reader delivered.
+    pub counts: SurveyCounts,
+    /// Points the reader's class filter dropped.
+    pub filtered: u64,
+    /// What the file's header said.
+    pub info: SourceInfo,
+    /// Worker threads used.
+    pub threads: usize,
+}
+
+/// Streams every point of `source` into a map. `progress(done, total)` is called after
+/// each chunk, in the reader's units.
+pub fn map_source(
+    source: &mut dyn PointSource,
+    options: &MapOptions,
+    progress: &mut dyn FnMut(u64, u64),
+) -> Result<SurveyMap, MapError> {
+    // Validate the RI settings before reading anything.
+    Config {
+        cell_size_m: options.cell_size_m as f32,
+        clearance_m: options.clearance_m as f32,
+        min_points: options.min_points,
+    }
+    .validate()
+    .map_err(|e| MapError::Settings(format!("invalid RI settings: {e}")))?;
+    let chunk = preferred_chunk_points(source.format());
+    // The first chunk fixes the elevation origin: whole metres near the data, so
+    // detrended f32 cells keep their resolution.
+    let mut first = Vec::with_capacity(chunk);
+    let mut more = source.read_chunk(&mut first, chunk)?;
+    let z_origin_m = first
+        .iter()
+        .map(|p| p[2])
+        .find(|z| z.is_finite() && *z >= options.z_range_m[0] && *z <= options.z_range_m[1])
+        .map_or(0.0, f64::round);
+    let geometry = SurveyGeometry::new(
+        options.cell_size_m,
+        z_origin_m,
+        options.z_range_m,
+        options.bounds_m,
+        options.max_cells,
+    )?;
+    if let Some([lo, hi]) = source.info().header_extent_m {
+        geometry.check_extent([lo[0], lo[1]], [hi[0], hi[1]])?;
+    }
+    let (done, total) = source.progress();
+    progress(done, total);
+    let threads = options.threads.max(1);
+    let layers_and_counts = if options.detrend {
+        run::<PlaneFit>(source, geometry, first, &mut more, chunk, threads, progress).and_then(
+            |g| {
+                Ok((
+                    g.to_layers(options.clearance_m, options.min_points)?,
+                    g.counts,
+                ))
+            },
+        )
+    } else {
+        run::<Welford64>(source, geometry, first, &mut more, chunk, threads, progress).and_then(
+            |g| {
+                Ok((
+                    g.to_layers(options.clearance_m, options.min_points)?,
+                    g.counts,
+                ))
+            },
+        )
+    };
+    let filtered = source.filtered();
+    let (layers, counts) = layers_and_counts.map_err(|e| match e {
+        MapError::NoPoints { counts, .. } => MapError::NoPoints { counts, filtered },
+        e => e,
+    })?;
+    if counts.accepted == 0 {
+        return Err(MapError::NoPoints { counts, filtered });
+    }
+    Ok(SurveyMap {
+        layers,
+        counts,
+        filtered,
+        info: source.info().clone(),
+        threads,
+    })
+}
+
+/// Reads the rest of `source` into grids, on `threads` workers.
+fn run<A: SurveyCell>(
+    source: &mut dyn PointSource,
+    geometry: SurveyGeometry,
+    first: Vec<[f64; 3]>,
+    more: &mut bool,
+    chunk: usize,
+    threads: usize,
+    progress: &mut dyn FnMut(u64, u64),
+) -> Result<SurveyGrid<A>, MapError> {
+    if threads == 1 {
+        let mut grid = SurveyGrid::<A>::new(geometry);
+        grid.push_points(&first)?;
+        let mut buf = first;
+        while *more {
+            buf.clear();
+            *more = source.read_chunk(&mut buf, chunk)?;
+            grid.push_points(&buf)?;
+            let (d, t) = source.progress();
+            progress(d, t);
+        }
+        return Ok(grid);
+    }
+    std::thread::scope(|scope| {
+        let (recycle_tx, recycle_rx) = mpsc::channel::<Vec<[f64; 3]>>();
+        let mut senders = Vec::with_capacity(threads);
+        let mut workers = Vec::with_capacity(threads);
+        for _ in 0..threads {
+            // One chunk queued per worker: the reader stays at most one chunk ahead.
+            let (tx, rx) = mpsc::sync_channel::<Vec<[f64; 3]>>(1);
+            let recycle = recycle_tx.clone();
+            senders.push(tx);
+            workers.push(scope.spawn(move || -> Result<SurveyGrid<A>, MapError> {
+                let mut grid = SurveyGrid::<A>::new(geometry);
+                for mut points in rx {
+                    grid.push_points(&points)?;
+                    points.clear();
+                    let _ = recycle.send(points);
+                }
+                Ok(grid)
+            }));
+        }
+        drop(recycle_tx);
+        // Chunk i goes to worker i mod threads: the assignment, and so the merged
+        // result, is the same on every run.
+        let mut read_result: Result<(), MapError> = Ok(());
+        let mut next = 0usize;
+        let mut pending = Some(first);
+        while let Some(points) = pending.take() {
+            if !points.is_empty() {
+                let Some(tx) = senders.get(next % threads) else {
+                    break;
+                };
+                if tx.send(points).is_err() {
+                    // That worker stopped with an error; it is reported below.
+                    break;
+                }
+                next += 1;
+            }
+            if !*more {
+                break;
+            }
+            let mut buf = recycle_rx
+                .try_recv()
+                .unwrap_or_else(|_| Vec::with_capacity(chunk));
+            match source.read_chunk(&mut buf, chunk) {
+                Ok(m) => *more = m,
+                Err(e) => {
+                    read_result = Err(e.into());
+                    break;
+                }
+            }
+            let (d, t) = source.progress();
+            progress(d, t);
+            pending = Some(buf);
+        }
+        drop(senders);
+        let mut merged: Option<SurveyGrid<A>> = None;
+        let mut worker_error = None;
+        for w in workers {
+            match w.join() {
+                Ok(Ok(grid)) => match merged.as_mut() {
+                    None => merged = Some(grid),
+                    Some(m) => {
+                        if let Err(e) = m.merge(&grid) {
+                            worker_error.get_or_insert(e);
+                        }
+                    }
+                },
+                Ok(Err(e)) => {
+                    worker_error.get_or_insert(e);
+                }
+                Err(_) => {
+                    worker_error
+                        .get_or_insert(MapError::Settings("a map worker thread panicked".into()));
+                }
+            }
+        }
+        read_result?;
+        if let Some(e) = worker_error {
+            return Err(e);
+        }
+        Ok(merged.unwrap_or_else(|| SurveyGrid::new(geometry)))
+    })
+}
