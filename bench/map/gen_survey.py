@@ -30,8 +30,9 @@ CHUNK_POINTS = 1 << 20
 def terrain_m(x, y):
     """Ground elevation and per-point roughness (sigma) at local x, y in metres."""
     tau = 2 * np.pi
-    z = (250 + 35 * np.sin(tau * x / 700) * np.cos(tau * y / 900)
-         + 8 * np.sin(tau * (x + 2 * y) / 230) + 2 * np.cos(tau * (x - y) / 61))
+    # Hills of up to ~0.3 m/m: the range of a real 1 km2, slopes a vehicle could climb.
+    z = (250 + 40 * np.sin(tau * x / 2000 + 1) * np.cos(tau * y / 1700)
+         + 8 * np.sin(tau * (x + 2 * y) / 520) + 1 * np.cos(tau * (x - y) / 90))
     # Rough patches (rubble, scrub) where a slow pattern peaks; elsewhere smooth ground.
     patch = np.sin(tau * x / 170) * np.sin(tau * y / 130)
     sigma = np.where(patch > 0.6, 0.12, 0.015)

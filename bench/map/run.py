@@ -101,7 +101,12 @@ def cross_check(ri_csv, ref_csv):
             bad["std differs"].append((k, s, s_ref))
         if st != st_ref:
             bad["state differs"].append((k, st, st_ref))
-    return [f"{len(v):,} {what} (of {len(ref):,}), e.g. {v[:3]}" for what, v in bad.items() if v]
+    rel = lambda d: abs(parse_std(d[1]) / parse_std(d[2]) - 1)
+    bad["std differs"].sort(key=rel, reverse=True)  # the worst first, as examples
+    lines = [f"{len(v):,} {what} (of {len(ref):,}), e.g. {v[:3]}" for what, v in bad.items() if v]
+    if bad["std differs"]:
+        lines.append(f"largest relative std difference {rel(bad['std differs'][0]):.1e}")
+    return lines
 
 
 def main():
@@ -139,7 +144,8 @@ def main():
         if mapped != n:
             failures.append(f"big las: the map counts {mapped:,} points, the file has {n:,}")
 
-    print(f"\n{os.cpu_count()} CPUs, best of {args.runs} runs (peak RSS: the largest run)")
+    load = os.getloadavg()[0]
+    print(f"\n{os.cpu_count()} CPUs (load {load:.1f}), best of {args.runs} runs (peak RSS: the largest)")
     print(f"{'format':<8} {'tool':<12} {'points':>12} {'wall s':>8} {'peak RSS MB':>12} {'Mpoints/s':>10}")
     for fmt, tool, n, wall_s, rss_mb in rows:
         print(f"{fmt:<8} {tool:<12} {n:>12,} {wall_s:>8.2f} {rss_mb:>12.0f} {n / wall_s / 1e6:>10.1f}")
