@@ -105,6 +105,10 @@ pub struct PointCloud {
     /// Points dropped because a coordinate was NaN or infinite (PCL writes NaN for
     /// missing returns in organised clouds).
     pub non_finite: u64,
+    /// Points dropped because their elevation is outside
+    /// [`crate::survey::DEFAULT_Z_RANGE_M`] (nodata values, outliers): kept, one such
+    /// point would move the origin and the extent far from the data.
+    pub elevation_out_of_range: u64,
     /// GeoTIFF CRS keys, when the input carried them (LAS/LAZ).
     pub geo_keys: Option<GeoKeys>,
 }
@@ -137,13 +141,20 @@ impl PointCloud {
     /// centre halves the largest magnitude an f32 must hold (so a 10 km survey still
     /// keeps ~0.5 mm), and whole metres keep the numbers readable in a debugger.
     pub fn from_world_points(points: &[[f64; 3]], up: UpAxis, geo_keys: Option<GeoKeys>) -> Self {
+        let [z_lo, z_hi] = crate::survey::DEFAULT_Z_RANGE_M;
         let mut min_m = [f64::INFINITY; 3];
         let mut max_m = [f64::NEG_INFINITY; 3];
         let mut non_finite = 0u64;
+        let mut elevation_out_of_range = 0u64;
         let mut kept = 0usize;
+        let keep = |q: &[f64; 3]| (z_lo..=z_hi).contains(&q[2]);
         for p in points {
             if p.iter().all(|v| v.is_finite()) {
                 let q = up.remap(*p);
+                if !keep(&q) {
+                    elevation_out_of_range += 1;
+                    continue;
+                }
                 for a in 0..3 {
                     min_m[a] = min_m[a].min(q[a]);
                     max_m[a] = max_m[a].max(q[a]);
@@ -156,6 +167,7 @@ impl PointCloud {
         if kept == 0 {
             return PointCloud {
                 non_finite,
+                elevation_out_of_range,
                 geo_keys,
                 ..PointCloud::default()
             };
@@ -165,6 +177,9 @@ impl PointCloud {
         for p in points {
             if p.iter().all(|v| v.is_finite()) {
                 let q = up.remap(*p);
+                if !keep(&q) {
+                    continue;
+                }
                 // The subtraction happens in f64; only the small remainder is rounded.
                 xyz_m.push((q[0] - origin_m[0]) as f32);
                 xyz_m.push((q[1] - origin_m[1]) as f32);
@@ -177,6 +192,7 @@ impl PointCloud {
             min_m,
             max_m,
             non_finite,
+            elevation_out_of_range,
             geo_keys,
         }
     }
@@ -217,6 +233,20 @@ mod tests {
                 assert!((w[a] - p[a]).abs() < 1e-4, "{w:?} vs {p:?}");
             }
         }
+    }
+
+    #[test]
+    fn a_nodata_elevation_moves_neither_origin_nor_extent() {
+        // A 4 m patch near z = 0 plus one -99999 (a common nodata value).
+        let mut pts: Vec<[f64; 3]> = (0..100)
+            .map(|i| [f64::from(i % 10) * 0.4, f64::from(i / 10) * 0.4, 0.01])
+            .collect();
+        pts.push([1.0, 1.0, -99_999.0]);
+        let c = PointCloud::from_world_points(&pts, UpAxis::Z, None);
+        assert_eq!(c.len(), 100);
+        assert_eq!(c.elevation_out_of_range, 1);
+        assert_eq!(c.min_m[2], 0.01);
+        assert_eq!(c.origin_m[2], 0.0);
     }
 
     #[test]

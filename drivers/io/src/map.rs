@@ -40,11 +40,11 @@ pub struct CellRecord {
     /// Points in the cell.
     pub count: u32,
     /// Mean elevation relative to `MapLayers::elevation_origin_m`.
-    pub mean_m: f32,
+    pub mean_m: f64,
     /// Sample standard deviation (n − 1) of the elevations.
-    pub std_m: f32,
+    pub std_m: f64,
     /// Roughness index σ / h.
-    pub ri: f32,
+    pub ri: f64,
     /// Empty, too few or valid.
     pub kind: CellKind,
 }
@@ -53,9 +53,9 @@ impl Default for CellRecord {
     fn default() -> Self {
         CellRecord {
             count: 0,
-            mean_m: f32::NAN,
-            std_m: f32::NAN,
-            ri: f32::NAN,
+            mean_m: f64::NAN,
+            std_m: f64::NAN,
+            ri: f64::NAN,
             kind: CellKind::Empty,
         }
     }
@@ -150,26 +150,25 @@ impl MapLayers {
                 let acc = grid.accumulator(col, row);
                 // Too-few cells still have a mean (and σ from two points on): worth
                 // showing in the CSV even though they get no RI.
-                let mean_m = acc.and_then(|a| a.mean_elevation_m()).unwrap_or(f32::NAN);
-                let std_m = acc.and_then(|a| a.roughness_std_m()).unwrap_or(f32::NAN);
+                let mean_m = acc
+                    .and_then(|a| a.mean_elevation_m())
+                    .map_or(f64::NAN, f64::from);
+                let std_m = acc
+                    .and_then(|a| a.roughness_std_m())
+                    .map_or(f64::NAN, f64::from);
                 let rec = match grid.cell(col, row) {
-                    Some(CellState::Valid {
-                        ri,
-                        n,
-                        mean_m,
-                        std_m,
-                    }) => CellRecord {
+                    Some(CellState::Valid { ri, n, .. }) => CellRecord {
                         count: n,
                         mean_m,
                         std_m,
-                        ri,
+                        ri: f64::from(ri),
                         kind: CellKind::Valid,
                     },
                     Some(CellState::TooFew { n }) => CellRecord {
                         count: n,
                         mean_m,
                         std_m,
-                        ri: f32::NAN,
+                        ri: f64::NAN,
                         kind: CellKind::TooFew,
                     },
                     _ => CellRecord::default(),
@@ -224,7 +223,7 @@ impl RiStats {
                 CellKind::Valid => {
                     s.valid_cells += 1;
                     if c.ri.is_finite() {
-                        ri.push(f64::from(c.ri));
+                        ri.push(c.ri);
                     }
                 }
             }

@@ -514,24 +514,23 @@ impl<A: SurveyCell> SurveyGrid<A> {
     }
 }
 
-/// One cell's read-out. σ and RI come from the f64 cell, rounded once to f32.
+/// One cell's read-out, in the cell's full precision.
 fn record<A: SurveyCell>(cell: &A, config: &Config, clearance_m: f64) -> CellRecord {
-    let mean_m = cell.mean_rel_m().map_or(f32::NAN, |m| m as f32);
-    let std = cell.std_m();
-    let std_m = std.map_or(f32::NAN, |s| s as f32);
+    let mean_m = cell.mean_rel_m().unwrap_or(f64::NAN);
+    let std_m = cell.std_m().unwrap_or(f64::NAN);
     match CellState::from_accumulator(cell, config) {
         CellState::Valid { n, .. } => CellRecord {
             count: n,
             mean_m,
             std_m,
-            ri: std.map_or(f32::NAN, |s| (s / clearance_m) as f32),
+            ri: std_m / clearance_m,
             kind: CellKind::Valid,
         },
         CellState::TooFew { n } => CellRecord {
             count: n,
             mean_m,
             std_m,
-            ri: f32::NAN,
+            ri: f64::NAN,
             kind: CellKind::TooFew,
         },
         CellState::Empty => CellRecord::default(),

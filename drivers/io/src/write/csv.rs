@@ -6,6 +6,14 @@ use std::fmt::Write as _;
 /// The CSV header line (without the newline).
 pub const CSV_HEADER: &str = "col,row,x_m,y_m,count,mean_m,std_m,ri,state";
 
+/// A coordinate rounded to the nanometre, without trailing zeros (1000.1, not
+/// 1000.1000000000001 from `corner + (col + ½)·s`).
+fn nm(v: f64) -> String {
+    let s = format!("{v:.9}");
+    let s = s.trim_end_matches('0');
+    s.strip_suffix('.').unwrap_or(s).to_owned()
+}
+
 /// One row per cell, row-major from the smallest y. `x_m`, `y_m` are the cell centre
 /// and `mean_m` the mean elevation, all in the input's own coordinates (the f64
 /// origin added back). A value the cell does not have is an empty field, which
@@ -20,19 +28,19 @@ pub fn write_csv(map: &MapLayers) -> Vec<u8> {
                 continue;
             };
             let [x, y] = map.cell_center_m(col, row);
-            // Millimetres for positions and elevations, more digits for σ and RI,
-            // whose values are small.
-            let _ = write!(s, "{col},{row},{x:.3},{y:.3},{},", c.count);
+            // Cell centres to the nanometre (they are derived, not stored); mean, σ
+            // and RI in the shortest form that reads back as the same f64.
+            let _ = write!(s, "{col},{row},{},{},{},", nm(x), nm(y), c.count);
             if c.mean_m.is_finite() {
-                let _ = write!(s, "{:.4}", map.elevation_origin_m + f64::from(c.mean_m));
+                let _ = write!(s, "{}", map.elevation_origin_m + c.mean_m);
             }
             s.push(',');
             if c.std_m.is_finite() {
-                let _ = write!(s, "{:.6}", c.std_m);
+                let _ = write!(s, "{}", c.std_m);
             }
             s.push(',');
             if c.kind == CellKind::Valid && c.ri.is_finite() {
-                let _ = write!(s, "{:.6}", c.ri);
+                let _ = write!(s, "{}", c.ri);
             }
             s.push(',');
             s.push_str(c.kind.as_str());

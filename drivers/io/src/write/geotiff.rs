@@ -72,8 +72,9 @@ pub fn write_geotiff(map: &MapLayers, keys: Option<&GeoKeys>) -> Result<Vec<u8>,
         let row = map.rows - 1 - img_row;
         for col in 0..map.cols {
             let c = map.cell(col, row).copied().unwrap_or_default();
+            // The band is f32: RI to 7 digits, as a raster needs.
             let ri = if c.kind == CellKind::Valid {
-                c.ri
+                c.ri as f32
             } else {
                 f32::NAN
             };

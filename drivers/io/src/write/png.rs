@@ -211,7 +211,7 @@ fn auto_ri_max(maps: &[(&MapLayers, &str)]) -> f32 {
         .iter()
         .flat_map(|(m, _)| m.cells.iter())
         .filter(|c| c.kind == CellKind::Valid && c.ri.is_finite())
-        .map(|c| f64::from(c.ri))
+        .map(|c| c.ri)
         .collect();
     ri.sort_by(f64::total_cmp);
     let p98 = percentile_sorted(&ri, 0.98);
@@ -327,7 +327,7 @@ fn draw_map(cv: &mut Canvas, map: &MapLayers, x0: u32, y0: u32, tw: u32, th: u32
                 ((u64::from(px) * u64::from(map.cols) / u64::from(tw)) as u32).min(map.cols - 1);
             let c = map.cell(col, row).copied().unwrap_or_default();
             let rgb = match c.kind {
-                CellKind::Valid => colormap(c.ri / ri_max),
+                CellKind::Valid => colormap((c.ri / f64::from(ri_max)) as f32),
                 CellKind::TooFew => TOO_FEW,
                 CellKind::Empty => EMPTY,
             };
