@@ -149,6 +149,7 @@ pub fn run(args: &MapArgs) -> Result<(), CliError> {
     summary.threads = survey.threads;
     summary.epsg = survey.info.geo_keys.as_ref().and_then(|k| k.epsg());
     summary.elapsed_s = elapsed_s;
+    summary.peak_rss_bytes = crate::output::peak_rss_bytes();
 
     let mut files = Vec::new();
     if let Some(p) = &args.png {
@@ -273,5 +274,12 @@ fn print_summary(s: &MapSummary, survey: &SurveyMap) {
             );
         }
     }
-    println!("time       {:.2} s", s.elapsed_s);
+    match s.peak_rss_bytes {
+        Some(b) => println!(
+            "time       {:.2} s, peak memory {:.0} MB",
+            s.elapsed_s,
+            b as f64 / 1e6
+        ),
+        None => println!("time       {:.2} s", s.elapsed_s),
+    }
 }
