@@ -1,10 +1,13 @@
 # ri-wasm: wasm-bindgen bindings, the demo page (wasm/www/) and their tests.
 #
 #   make setup-wasm   tools: wasm32 target, wasm-bindgen CLI (= the locked crate),
-#                     Debian's chromium, playwright-core (npm ci; never a browser download)
-#   make wasm-build   both .wasm builds + wasm-bindgen packages under target/ri-wasm/
+#                     Debian's chromium, playwright-core and typescript (npm ci into
+#                     wasm/node_modules; never a browser download)
+#   make wasm-build   both .wasm builds + wasm-bindgen packages under target/ri-wasm/,
+#                     and the npm package ri-wasm in target/ri-wasm/npm (node + web)
 #   make wasm-serve   build, then serve the page on http://127.0.0.1:8000/
-#   make test-wasm    build, node --test (golden vectors, errors, readers) and the
+#   make test-wasm    build, node --test (golden vectors, errors, readers, the npm
+#                     package: npm pack, install, ESM + CommonJS + tsc --strict) and the
 #                     headless-Chromium page test (screenshot in target/ri-wasm/)
 
 WASM_BINDGEN_VERSION := 0.2.129
@@ -29,7 +32,7 @@ setup-wasm:
 	fi
 	@command -v chromium >/dev/null || { apt-get update && DEBIAN_FRONTEND=noninteractive apt-get install -y chromium; }
 	@command -v node >/dev/null || { apt-get update && DEBIAN_FRONTEND=noninteractive apt-get install -y nodejs npm; }
-	@cd wasm && if ! node -e 'process.exit(require("playwright-core/package.json").version === require("./package-lock.json").packages["node_modules/playwright-core"].version ? 0 : 1)' 2>/dev/null; then \
+	@cd wasm && if ! node -e 'const lock = require("./package-lock.json").packages; process.exit(["playwright-core", "typescript"].every((p) => require(p + "/package.json").version === lock["node_modules/" + p].version) ? 0 : 1)' 2>/dev/null; then \
 	  npm ci --no-audit --no-fund; \
 	fi
 
@@ -40,6 +43,7 @@ wasm-build:
 	@rm -rf $(WASM_OUT)/node $(WASM_OUT)/web $(WASM_OUT)/node-page $(WASM_OUT)/www
 	wasm-bindgen --target nodejs --out-dir $(WASM_OUT)/node $(WASM_RELEASE_DIR)/ri_wasm.wasm
 	$(WASM_BINDGEN_WEB) --out-dir $(WASM_OUT)/web $(WASM_RELEASE_DIR)/ri_wasm.wasm
+	CARGO=$(CARGO) node wasm/npm/build-package.mjs $(WASM_OUT)/node $(WASM_OUT)/web $(WASM_OUT)/npm
 	@lib=$$(stat -c %s $(WASM_OUT)/web/ri_wasm_bg.wasm); gz=$$(gzip -9c $(WASM_OUT)/web/ri_wasm_bg.wasm | wc -c); \
 	  echo "ri-wasm: library .wasm (release, after wasm-bindgen) = $$lib bytes, $$gz gzipped"
 	$(CARGO) build -p ri-wasm --target $(WASM_TARGET) --release --locked --features page
