@@ -3,7 +3,7 @@
 //! each size still gives valid cells and picks the smallest that sees far enough to
 //! stop.
 
-use crate::drive::simulate;
+use crate::drive::{simulate, MountArgs};
 use crate::error::CliError;
 use crate::gridding::{config, map_file};
 use crate::map_cmd::{map_options, InputArgs};
@@ -22,9 +22,12 @@ pub struct CellsizeArgs {
     /// Point cloud to study (or use --sim).
     pub file: Option<PathBuf>,
     /// Study a simulated SR4000 drive over this terrain instead of a file
-    /// (pavement, gravel, grass, roots, step, ramp).
+    /// (pavement, gravel, grass, roots, trees, step, ramp).
     #[arg(long, value_name = "TERRAIN")]
     pub sim: Option<TerrainKind>,
+    /// The simulated camera's mount (--sim only).
+    #[command(flatten)]
+    pub mount: MountArgs,
     /// Candidate cell sizes, metres, comma-separated.
     #[arg(
         long,
@@ -233,6 +236,7 @@ fn study_sim(args: &CellsizeArgs, terrain: TerrainKind) -> Result<Vec<Row>, CliE
         args.speed.max(0.0),
         f64::from(args.frames) / fps,
         fps,
+        &args.mount,
     )?;
     let mut rows = Vec::new();
     for &cell in &args.sizes {

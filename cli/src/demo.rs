@@ -1,6 +1,6 @@
 //! `ri demo`: the simulated SR4000 UGV over four terrains, one RI map each.
 
-use crate::drive::{simulate, Drive};
+use crate::drive::{simulate, Drive, MountArgs};
 use crate::error::CliError;
 use crate::output::{ensure_dir, write_all_atomic};
 use clap::Args;
@@ -17,7 +17,7 @@ pub struct DemoArgs {
     #[arg(long, default_value = "ri-demo", value_name = "DIR")]
     pub out: PathBuf,
     /// Terrains to drive over, comma-separated
-    /// (pavement, gravel, grass, roots, step, ramp).
+    /// (pavement, gravel, grass, roots, trees, step, ramp).
     #[arg(
         long,
         value_delimiter = ',',
@@ -42,6 +42,8 @@ pub struct DemoArgs {
     /// Seed for terrain and sensor noise.
     #[arg(long, default_value_t = 7)]
     pub seed: u64,
+    #[command(flatten)]
+    pub mount: MountArgs,
 }
 
 /// One terrain's result.
@@ -58,13 +60,12 @@ struct Run {
 /// Half-width of the demo map across the drive: the SR4000's 43.6° field of view
 /// spans ±1.8 m at its 4.5 m filter range.
 const HALF_WIDTH_M: f64 = 2.2;
-/// How far past the last vehicle position the camera still sees.
-const LOOK_AHEAD_M: f64 = 4.5;
 
 /// Builds the world-fixed map of one drive, timing only the RI work.
 fn map_drive(drive: &Drive, config: Config) -> Result<(MapLayers, Duration, u64), CliError> {
     let cell = f64::from(config.cell_size_m);
-    let length_m = drive.speed_mps * drive.drive_s + LOOK_AHEAD_M;
+    // Up to where the camera still sees past the last vehicle position.
+    let length_m = drive.speed_mps * drive.drive_s + drive.max_range_m;
     let cols = (length_m / cell).ceil() as u32;
     let rows = (2.0 * HALF_WIDTH_M / cell).ceil() as u32;
     let mut cells = vec![Welford::EMPTY; cols as usize * rows as usize];
@@ -87,7 +88,14 @@ fn map_drive(drive: &Drive, config: Config) -> Result<(MapLayers, Duration, u64)
 }
 
 fn run_terrain(args: &DemoArgs, config: Config, terrain: TerrainKind) -> Result<Run, CliError> {
-    let drive = simulate(terrain, args.seed, args.speed, args.duration, args.fps)?;
+    let drive = simulate(
+        terrain,
+        args.seed,
+        args.speed,
+        args.duration,
+        args.fps,
+        &args.mount,
+    )?;
     let (map, process, points) = map_drive(&drive, config)?;
     Ok(Run {
         terrain,

@@ -150,8 +150,18 @@ test("readCloud: the format comes from the content before the name; errors say w
 
 test("SimDrive: terrains, frames and the paper's ordering (roots rougher than pavement)", () => {
   const names = ri.SimDrive.terrains();
-  assert.deepEqual(names, ["pavement", "gravel", "grass", "roots", "step", "ramp"]);
+  assert.deepEqual(names, ["pavement", "gravel", "grass", "roots", "step", "ramp", "trees"]);
   assert.throws(() => new ri.SimDrive("lava", 1), (e) => e instanceof Error && /unknown terrain "lava"/.test(e.message));
+  // The mount: a preset, overrides, and the folding rule's refusal with its reason.
+  const paper = new ri.SimDrive("trees", 1, 5, "preset=paper");
+  assert.ok(Math.abs(paper.maxRangeM - 4.99) < 1e-3, `paper max range ${paper.maxRangeM}`);
+  assert.ok(Math.abs(paper.extrinsicsMatrix()[11] - 0.3) < 1e-6, "paper mount height 0.3 m");
+  assert.ok(paper.nextCloud().xyz.length > 0);
+  paper.free();
+  assert.throws(() => new ri.SimDrive("pavement", 1, 5, "pitch_deg=20"),
+    (e) => e instanceof Error && /unambiguous range/.test(e.message) && /at least 27\.7° down/.test(e.message));
+  assert.throws(() => new ri.SimDrive("pavement", 1, 5, "max_range=7"),
+    (e) => e instanceof Error && /max range 7 m/.test(e.message));
   assert.throws(() => new ri.SimDrive("roots", 1, -5), (e) => e instanceof Error && /frame_rate_hz/.test(e.message));
   const maxRi = {};
   for (const terrain of ["pavement", "roots"]) {

@@ -8,7 +8,6 @@ const $ = (id) => document.getElementById(id);
 /** Cells the page will draw at most (the library allows more). */
 const MAX_PAGE_CELLS = 1_000_000;
 /** The simulated camera sees ≤ 4.5 m (the driver's range filter); lay the grid 5 m ahead. */
-const SIM_AHEAD_M = 5;
 const SIM_HALF_WIDTH_M = 2.5;
 const SIM_FRAME_RATE_HZ = 5;
 
@@ -292,7 +291,15 @@ async function simulate() {
     const terrain = $("terrain").value;
     const n = Math.min(Math.max(Math.round(Number($("frames").value)) || 1, 1), 60);
     const seed = Math.max(0, Math.round(Number($("seed").value)) || 0);
-    const sim = new SimDrive(terrain, seed, SIM_FRAME_RATE_HZ);
+    // The mount as ri-sim settings (key=value, as RI_SIM_CONFIG): the preset, then
+    // whichever values were typed in. ri-sim checks them (and the folding rule).
+    const settings = [`preset=${$("mount").value}`];
+    for (const [id, key] of [["mount-height", "height"], ["pitch-deg", "pitch_deg"], ["max-range", "max_range"]]) {
+      const v = $(id).value.trim();
+      if (v !== "") settings.push(`${key}=${Number(v)}`);
+    }
+    const sim = new SimDrive(terrain, seed, SIM_FRAME_RATE_HZ, settings.join(" "));
+    const aheadM = sim.maxRangeM;
     const frames = [];
     const t0 = performance.now();
     for (let i = 0; i < n; i++) {
@@ -316,7 +323,7 @@ async function simulate() {
       region: {
         x0: Math.floor(Math.min(...xs)),
         y0: -SIM_HALF_WIDTH_M,
-        x1: Math.max(...xs) + SIM_AHEAD_M,
+        x1: Math.max(...xs) + aheadM,
         y1: SIM_HALF_WIDTH_M,
       },
     };

@@ -159,6 +159,7 @@ impl RayCaster {
         const ROOTS: u8 = 3;
         const STEP: u8 = 4;
         const RAMP: u8 = 5;
+        const TREES: u8 = 6;
         match terrain.kind() {
             TerrainKind::Pavement => self.cast_as::<PAVEMENT>(terrain, origin, dir),
             TerrainKind::Gravel => self.cast_as::<GRAVEL>(terrain, origin, dir),
@@ -166,6 +167,7 @@ impl RayCaster {
             TerrainKind::Roots => self.cast_as::<ROOTS>(terrain, origin, dir),
             TerrainKind::SigmoidStep => self.cast_as::<STEP>(terrain, origin, dir),
             TerrainKind::Ramp => self.cast_as::<RAMP>(terrain, origin, dir),
+            TerrainKind::Trees => self.cast_as::<TREES>(terrain, origin, dir),
         }
     }
 

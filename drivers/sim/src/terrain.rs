@@ -25,6 +25,9 @@ pub enum TerrainKind {
     Grass,
     /// Forest floor crossed by tree roots 8–24 cm high.
     Roots,
+    /// A park: leaf-litter ground with tree trunks (radius 5–15 cm, 2 m tall) either side
+    /// of a clear path along the drive (the scene of the paper's grid-size figures).
+    Trees,
     /// A smooth sigmoid step `0.15 / (1 + exp(-8.5 (x - 3)))` m (the design's worked example).
     SigmoidStep,
     /// A smooth ramp rising 0.3 m over 3 m, starting 2.5 m ahead of the start.
@@ -33,13 +36,14 @@ pub enum TerrainKind {
 
 impl TerrainKind {
     /// Every kind, in a stable order.
-    pub const ALL: [TerrainKind; 6] = [
+    pub const ALL: [TerrainKind; 7] = [
         TerrainKind::Pavement,
         TerrainKind::Gravel,
         TerrainKind::Grass,
         TerrainKind::Roots,
         TerrainKind::SigmoidStep,
         TerrainKind::Ramp,
+        TerrainKind::Trees,
     ];
 
     /// The name used by [`FromStr`] and [`fmt::Display`].
@@ -49,6 +53,7 @@ impl TerrainKind {
             TerrainKind::Gravel => "gravel",
             TerrainKind::Grass => "grass",
             TerrainKind::Roots => "roots",
+            TerrainKind::Trees => "trees",
             TerrainKind::SigmoidStep => "step",
             TerrainKind::Ramp => "ramp",
         }
@@ -69,7 +74,7 @@ impl fmt::Display for UnknownTerrain {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(
             f,
-            "unknown terrain {:?} (expected pavement, gravel, grass, roots, step or ramp)",
+            "unknown terrain {:?} (expected pavement, gravel, grass, roots, trees, step or ramp)",
             self.0
         )
     }
@@ -85,6 +90,7 @@ impl FromStr for TerrainKind {
             "gravel" => Ok(TerrainKind::Gravel),
             "grass" => Ok(TerrainKind::Grass),
             "roots" => Ok(TerrainKind::Roots),
+            "trees" | "park" => Ok(TerrainKind::Trees),
             "step" | "sigmoid" | "sigmoid-step" => Ok(TerrainKind::SigmoidStep),
             "ramp" => Ok(TerrainKind::Ramp),
             _ => Err(UnknownTerrain(s.to_string())),
@@ -108,6 +114,18 @@ const ROOT_MIN_H_M: f32 = 0.08;
 const ROOT_MAX_H_M: f32 = 0.24;
 const ROOT_MIN_W_M: f32 = 0.04;
 const ROOT_MAX_W_M: f32 = 0.08;
+
+// Trees: at most one trunk per TREE_CELL_M lattice cell (with probability
+// TREE_PROBABILITY), a vertical cylinder lying wholly inside its cell, so a point only
+// ever meets the trunk of its own cell. None within TREE_PATH_HALF_WIDTH_M of y = 0:
+// the vehicle drives a path between the trees (it would otherwise drive into one).
+// Trunks are taller than any mount, so every ray that reaches one meets its side.
+const TREE_CELL_M: f32 = 0.6;
+const TREE_PROBABILITY: f32 = 0.7;
+const TRUNK_MIN_R_M: f32 = 0.04;
+const TRUNK_MAX_R_M: f32 = 0.12;
+const TRUNK_HEIGHT_M: f32 = 2.0;
+const TREE_PATH_HALF_WIDTH_M: f32 = 0.35;
 
 // Sigmoid step and ramp (x positions in the map frame; the drive starts at x = 0).
 const STEP_HEIGHT_M: f32 = 0.15;
@@ -155,6 +173,44 @@ impl Terrain {
         }
     }
 
+    /// How high the surface under the vehicle's path rises above the base profile: the
+    /// camera must ride above this. (Tree trunks stand beside the path, not on it.)
+    pub fn relief_m(&self) -> f32 {
+        match self.kind {
+            TerrainKind::SigmoidStep | TerrainKind::Ramp => 0.001,
+            TerrainKind::Trees => TREE_FLOOR_BOUND_M,
+            _ => self.height_bounds_m().1,
+        }
+    }
+
+    /// The tree trunks (trees terrain; none on the others) whose centres lie in the box
+    /// `xs.0 ≤ x < xs.1`, `ys.0 ≤ y < ys.1`: `[x, y, radius]` in metres. Ground truth
+    /// for telling which map cells hold a trunk.
+    pub fn trunks_in(&self, xs: (f32, f32), ys: (f32, f32)) -> Vec<[f32; 3]> {
+        let mut out = Vec::new();
+        if self.kind != TerrainKind::Trees || !(xs.0 < xs.1 && ys.0 < ys.1) {
+            return out;
+        }
+        let (i0, i1) = (
+            floor(xs.0 / TREE_CELL_M) as i32,
+            floor(xs.1 / TREE_CELL_M) as i32,
+        );
+        let (j0, j1) = (
+            floor(ys.0 / TREE_CELL_M) as i32,
+            floor(ys.1 / TREE_CELL_M) as i32,
+        );
+        for i in i0..=i1 {
+            for j in j0..=j1 {
+                if let Some(t) = Trunk::at(self.seed, i, j) {
+                    if t.px >= xs.0 && t.px < xs.1 && t.py >= ys.0 && t.py < ys.1 {
+                        out.push([t.px, t.py, t.r]);
+                    }
+                }
+            }
+        }
+        out
+    }
+
     /// The ground (for grass: the soil under the blades).
     pub fn ground_height_m(&self, x_m: f32, y_m: f32) -> f32 {
         self.ground_with(&mut Direct, x_m, y_m)
@@ -193,6 +249,11 @@ impl Terrain {
                 let floor =
                     0.030 * n.noise(s, 8, x_m, y_m, 0.4) + 0.005 * n.noise(s, 9, x_m, y_m, 0.03);
                 floor + n.roots(self, x_m, y_m)
+            }
+            TerrainKind::Trees => {
+                let floor =
+                    0.010 * n.noise(s, 14, x_m, y_m, 0.3) + 0.004 * n.noise(s, 15, x_m, y_m, 0.04);
+                floor + trunk_height_m(s, x_m, y_m)
             }
             TerrainKind::SigmoidStep | TerrainKind::Ramp => {
                 self.base_height_m(x_m, y_m) + 0.001 * n.noise(s, 10, x_m, y_m, 0.02)
@@ -236,6 +297,8 @@ impl Terrain {
             // Vegetation reflects strongly in the near infrared.
             TerrainKind::Grass => (0.50, 0.10),
             TerrainKind::Roots => (0.25, 0.08),
+            // Leaf litter and bark.
+            TerrainKind::Trees => (0.30, 0.08),
             TerrainKind::SigmoidStep | TerrainKind::Ramp => (0.35, 0.05),
         };
         base + spread * n.noise(self.seed, 11, x_m, y_m, 0.05)
@@ -253,6 +316,7 @@ impl Terrain {
                 (-soil, soil + canopy_max)
             }
             TerrainKind::Roots => (-0.035, 0.035 + ROOT_MAX_H_M),
+            TerrainKind::Trees => (-TREE_FLOOR_BOUND_M, TREE_FLOOR_BOUND_M + TRUNK_HEIGHT_M),
             TerrainKind::SigmoidStep => (-0.001, STEP_HEIGHT_M + 0.001),
             TerrainKind::Ramp => (-0.001, RAMP_RISE_M + 0.001),
         }
@@ -265,6 +329,8 @@ impl Terrain {
             TerrainKind::Gravel => 0.006,
             TerrainKind::Grass => 0.006,
             TerrainKind::Roots => 0.01,
+            // Below the thinnest trunk's 10 cm and the litter's 4 cm lumps.
+            TerrainKind::Trees => 0.01,
             TerrainKind::SigmoidStep => 0.02,
             TerrainKind::Ramp => 0.05,
         }
@@ -364,6 +430,8 @@ impl Terrain {
             TerrainKind::Grass => 0.036,
             // Divides ROOT_CELL_M: a tile lies in one root cell (but for its margin).
             TerrainKind::Roots => 0.05,
+            // Divides TREE_CELL_M; small, so the trunks' tall bound covers little ground.
+            TerrainKind::Trees => 0.035,
         }
     }
 
@@ -393,6 +461,9 @@ impl Terrain {
             TerrainKind::Roots => {
                 let floor = 0.030 * m(8, 0.4) + 0.005 * m(9, 0.03);
                 floor + self.roots_upper_bound_m(cache, xs, ys)
+            }
+            TerrainKind::Trees => {
+                0.010 * m(14, 0.3) + 0.004 * m(15, 0.04) + trunks_upper_bound_m(s, xs, ys)
             }
             // Both profiles rise monotonically with x.
             TerrainKind::SigmoidStep | TerrainKind::Ramp => {
@@ -517,6 +588,71 @@ impl Default for CellRoots {
             n: 0,
         }
     }
+}
+
+/// |floor| ≤ 0.010 + 0.004 m on the trees terrain.
+const TREE_FLOOR_BOUND_M: f32 = 0.014;
+
+/// A trunk: centre and radius (m).
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Trunk {
+    px: f32,
+    py: f32,
+    r: f32,
+}
+
+impl Trunk {
+    /// The trunk of tree cell (i, j), if it has one.
+    fn at(s: u64, i: i32, j: i32) -> Option<Trunk> {
+        if lattice_unit(s, 30, i, j) >= TREE_PROBABILITY {
+            return None;
+        }
+        let r = TRUNK_MIN_R_M + (TRUNK_MAX_R_M - TRUNK_MIN_R_M) * lattice_unit(s, 31, i, j);
+        // Wholly inside its cell (with 1 mm to spare for rounding).
+        let span = TREE_CELL_M - 2.0 * (r + 1e-3);
+        let px = i as f32 * TREE_CELL_M + r + 1e-3 + span * lattice_unit(s, 32, i, j);
+        let py = j as f32 * TREE_CELL_M + r + 1e-3 + span * lattice_unit(s, 33, i, j);
+        if py.abs() < TREE_PATH_HALF_WIDTH_M + r {
+            return None;
+        }
+        Some(Trunk { px, py, r })
+    }
+}
+
+/// Height of the trunk standing at a point (0 off every trunk).
+fn trunk_height_m(s: u64, x_m: f32, y_m: f32) -> f32 {
+    let i = floor(x_m / TREE_CELL_M) as i32;
+    let j = floor(y_m / TREE_CELL_M) as i32;
+    match Trunk::at(s, i, j) {
+        Some(t) if (x_m - t.px).powi(2) + (y_m - t.py).powi(2) < t.r * t.r => TRUNK_HEIGHT_M,
+        _ => 0.0,
+    }
+}
+
+/// An upper bound of [`trunk_height_m`] over a box: the trunk height if any trunk of a
+/// tree cell the box touches comes within 1 mm of it (a point's cell is found by a
+/// rounded division, so a neighbouring cell's trunk is checked too).
+fn trunks_upper_bound_m(s: u64, xs: (f32, f32), ys: (f32, f32)) -> f32 {
+    let (i_lo, i_hi) = (
+        floor(xs.0 / TREE_CELL_M) as i32,
+        floor(xs.1 / TREE_CELL_M) as i32,
+    );
+    let (j_lo, j_hi) = (
+        floor(ys.0 / TREE_CELL_M) as i32,
+        floor(ys.1 / TREE_CELL_M) as i32,
+    );
+    for i in i_lo - 1..=i_hi + 1 {
+        for j in j_lo - 1..=j_hi + 1 {
+            if let Some(t) = Trunk::at(s, i, j) {
+                let dx = (xs.0 - t.px).max(t.px - xs.1).max(0.0);
+                let dy = (ys.0 - t.py).max(t.py - ys.1).max(0.0);
+                if dx * dx + dy * dy <= (t.r + 1e-3) * (t.r + 1e-3) {
+                    return TRUNK_HEIGHT_M;
+                }
+            }
+        }
+    }
+    0.0
 }
 
 /// Added to every upper bound: far above the rounding of any height evaluation
@@ -794,6 +930,37 @@ mod tests {
             differs |= a.surface_height_m(x, 0.3) != c.surface_height_m(x, 0.3);
         }
         assert!(differs);
+    }
+
+    #[test]
+    fn trees_stand_beside_the_path_as_tall_trunks() {
+        let t = Terrain::new(TerrainKind::Trees, 3);
+        let trunks = t.trunks_in((0.0, 20.0), (-3.0, 3.0));
+        // ~0.7 per 0.36 m² lattice cell off the path: hundreds over 20 m × 5.3 m.
+        assert!(
+            trunks.len() > 150 && trunks.len() < 300,
+            "{} trunks",
+            trunks.len()
+        );
+        for &[x, y, r] in &trunks {
+            assert!(
+                y.abs() >= TREE_PATH_HALF_WIDTH_M + r,
+                "trunk on the path at y = {y}"
+            );
+            assert!((TRUNK_MIN_R_M..=TRUNK_MAX_R_M).contains(&r));
+            // Inside the disc the surface is the trunk; just outside it, the floor.
+            assert!(t.surface_height_m(x, y) > TRUNK_HEIGHT_M - TREE_FLOOR_BOUND_M);
+            assert!(t.surface_height_m(x + r + 0.005, y) < TREE_FLOOR_BOUND_M);
+        }
+        // Along the path the camera may ride 2 cm above 1.4 cm of litter.
+        for k in 0..2000 {
+            let (x, y) = (k as f32 * 0.01, (k % 7) as f32 * 0.1 - 0.3);
+            assert!(t.surface_height_m(x, y) <= t.relief_m());
+        }
+        assert!(t.relief_m() + 0.02 < 0.3, "the paper's 0.3 m mount fits");
+        assert!(Terrain::new(TerrainKind::Roots, 3)
+            .trunks_in((0.0, 5.0), (-3.0, 3.0))
+            .is_empty());
     }
 
     #[test]

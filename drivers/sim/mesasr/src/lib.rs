@@ -121,6 +121,14 @@ fn camera_config(spec: Option<&str>) -> Result<Option<SimConfig>, String> {
         for item in text.split(|c: char| c == ',' || c == ';' || c.is_whitespace()) {
             match item.split_once('=') {
                 Some(("absent", v)) => absent = v.trim() != "0",
+                // The frames' range filter is the driver's (ri_sr4000_config.max_range_m);
+                // a camera setting of that name would silently do nothing here.
+                Some(("max_range" | "max_range_m", _)) => {
+                    return Err(format!(
+                        "{origin}: max_range is the driver's filter here: set \
+                         ri_sr4000_config.max_range_m instead"
+                    ))
+                }
                 _ if !item.is_empty() => rest.push(item),
                 _ => {}
             }

@@ -145,3 +145,21 @@ fn disconnect_persists_across_reopen_and_counts() {
         RiSim_Reset();
     }
 }
+
+#[test]
+fn spec_mount_presets_and_the_folding_rule() {
+    let _g = lock();
+    // The paper's mount by name; a folding mount refused with the reason; a range key
+    // that the driver's own filter owns here refused rather than ignored.
+    let cfg = camera_config(Some("terrain=trees preset=paper"))
+        .expect("valid spec")
+        .expect("a camera");
+    assert_eq!(cfg, SimConfig::paper(ri_sim::TerrainKind::Trees, cfg.seed));
+    let e = camera_config(Some("pitch_deg=20")).unwrap_err();
+    assert!(
+        e.contains("RiSim_Configure") && e.contains("fold back"),
+        "{e}"
+    );
+    let e = camera_config(Some("max_range=4")).unwrap_err();
+    assert!(e.contains("ri_sr4000_config.max_range_m"), "{e}");
+}
