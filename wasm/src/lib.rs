@@ -134,9 +134,20 @@ fn frame_error(method: &str, e: FrameError) -> JsError {
 }
 
 fn matrix(method: &str, m: &[f32]) -> Result<[f32; 16], JsError> {
+    sixteen(method, "row-major", m)
+}
+
+/// A column-major matrix (three.js `Matrix4.elements`, gl-matrix `mat4`), returned
+/// row-major: element (row r, column c) is at 4c + r there and 4r + c here.
+fn col_major_matrix(method: &str, m: &[f32]) -> Result<[f32; 16], JsError> {
+    let cm = sixteen(method, "column-major", m)?;
+    Ok(core::array::from_fn(|i| cm[(i % 4) * 4 + i / 4]))
+}
+
+fn sixteen(method: &str, layout: &str, m: &[f32]) -> Result<[f32; 16], JsError> {
     <[f32; 16]>::try_from(m).map_err(|_| {
         JsError::new(&format!(
-            "{method} needs 16 numbers (a row-major 4×4 rigid transform), got {}",
+            "{method} needs 16 numbers (a {layout} 4×4 rigid transform), got {}",
             m.len()
         ))
     })
@@ -274,7 +285,9 @@ impl RoughnessGrid {
         Ok(())
     }
 
-    /// Sensor → vehicle as a row-major 4 × 4 rigid matrix (16 numbers).
+    /// Sensor → vehicle as a row-major 4 × 4 rigid matrix (16 numbers, `m[4·row + col]`,
+    /// translation in 3, 7, 11). three.js and gl-matrix store column-major: use
+    /// `setExtrinsicsMatrixColMajor` for theirs.
     #[wasm_bindgen(js_name = setExtrinsicsMatrix)]
     pub fn set_extrinsics_matrix(
         &mut self,
@@ -304,7 +317,23 @@ impl RoughnessGrid {
         Ok(())
     }
 
-    /// Vehicle → map as a row-major 4 × 4 rigid matrix (16 numbers).
+    /// Sensor → vehicle as a column-major 4 × 4 rigid matrix (16 numbers,
+    /// `m[4·col + row]`, translation in 12, 13, 14): three.js `Matrix4.elements`,
+    /// gl-matrix `mat4`.
+    #[wasm_bindgen(js_name = setExtrinsicsMatrixColMajor)]
+    pub fn set_extrinsics_matrix_col_major(
+        &mut self,
+        #[wasm_bindgen(js_name = colMajor)] col_major: &[f32],
+    ) -> Result<(), JsError> {
+        const NAME: &str = "setExtrinsicsMatrixColMajor";
+        let m = col_major_matrix(NAME, col_major)?;
+        let e = Extrinsics::from_row_major(&m).map_err(|e| frame_error(NAME, e))?;
+        self.grid.set_extrinsics(e);
+        Ok(())
+    }
+
+    /// Vehicle → map as a row-major 4 × 4 rigid matrix (16 numbers), as
+    /// `setExtrinsicsMatrix`.
     #[wasm_bindgen(js_name = setPoseMatrix)]
     pub fn set_pose_matrix(
         &mut self,
@@ -312,6 +341,20 @@ impl RoughnessGrid {
     ) -> Result<(), JsError> {
         let m = matrix("setPoseMatrix", row_major)?;
         let p = Pose::from_row_major(&m).map_err(|e| frame_error("setPoseMatrix", e))?;
+        self.grid.set_pose(p);
+        Ok(())
+    }
+
+    /// Vehicle → map as a column-major 4 × 4 rigid matrix, as
+    /// `setExtrinsicsMatrixColMajor`.
+    #[wasm_bindgen(js_name = setPoseMatrixColMajor)]
+    pub fn set_pose_matrix_col_major(
+        &mut self,
+        #[wasm_bindgen(js_name = colMajor)] col_major: &[f32],
+    ) -> Result<(), JsError> {
+        const NAME: &str = "setPoseMatrixColMajor";
+        let m = col_major_matrix(NAME, col_major)?;
+        let p = Pose::from_row_major(&m).map_err(|e| frame_error(NAME, e))?;
         self.grid.set_pose(p);
         Ok(())
     }
