@@ -181,3 +181,55 @@ pub fn ensure_dir(dir: &Path) -> Result<(), CliError> {
         detail: e.to_string(),
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn names(dir: &Path) -> Vec<String> {
+        let mut v: Vec<String> = std::fs::read_dir(dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        v.sort();
+        v
+    }
+
+    #[test]
+    fn a_failed_second_output_leaves_the_folder_as_it_was() {
+        let dir = tempfile::tempdir().unwrap();
+        let old = dir.path().join("old.csv");
+        std::fs::write(&old, b"previous map").unwrap();
+        let fresh = dir.path().join("new.png");
+        // A non-empty folder where the last output should go: the rename must fail.
+        let blocked = dir.path().join("map.json");
+        std::fs::create_dir(&blocked).unwrap();
+        std::fs::write(blocked.join("keep"), b"x").unwrap();
+        let before = names(dir.path());
+        let files = vec![
+            (old.clone(), b"new map".to_vec()),
+            (fresh.clone(), b"png".to_vec()),
+            (blocked.clone(), b"{}".to_vec()),
+        ];
+        assert!(write_all_atomic(&files).is_err());
+        assert_eq!(std::fs::read(&old).unwrap(), b"previous map");
+        assert!(!fresh.exists());
+        assert_eq!(
+            names(dir.path()),
+            before,
+            "temp files or outputs left behind"
+        );
+    }
+
+    #[test]
+    fn all_outputs_appear_and_replace_earlier_ones() {
+        let dir = tempfile::tempdir().unwrap();
+        let a = dir.path().join("a.csv");
+        std::fs::write(&a, b"old").unwrap();
+        let b = dir.path().join("b.json");
+        write_all_atomic(&[(a.clone(), b"A".to_vec()), (b.clone(), b"B".to_vec())]).unwrap();
+        assert_eq!(std::fs::read(&a).unwrap(), b"A");
+        assert_eq!(std::fs::read(&b).unwrap(), b"B");
+        assert_eq!(names(dir.path()), ["a.csv", "b.json"]);
+    }
+}

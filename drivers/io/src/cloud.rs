@@ -67,6 +67,62 @@ pub struct GeoKeys {
 }
 
 impl GeoKeys {
+    /// GeoTIFF keys for an OGC WKT CRS (WKT1 or WKT2) that names its EPSG code at its
+    /// top level (`AUTHORITY["EPSG","32633"]` or `ID["EPSG",32633]`): a projected or a
+    /// geographic CRS, or the horizontal part of a compound one. The WKT itself goes
+    /// into the citation. `None` when the WKT names no EPSG code: GeoTIFF 1.1 cannot
+    /// carry an arbitrary WKT, and guessing a CRS would be worse than none.
+    pub fn from_wkt(wkt: &str) -> Option<GeoKeys> {
+        let (kind, body) = wkt_node(wkt.trim())?;
+        let (kind, body) = match kind.as_str() {
+            // A compound CRS: its first child is the horizontal CRS.
+            "COMPD_CS" | "COMPOUNDCRS" => wkt_children(body).into_iter().find_map(|c| {
+                wkt_node(c).filter(|(k, _)| k.contains("PROJ") || k.contains("GEOG"))
+            })?,
+            _ => (kind, body),
+        };
+        let key = match kind.as_str() {
+            "PROJCS" | "PROJCRS" | "PROJECTEDCRS" => (3072, 1),
+            "GEOGCS" | "GEOGCRS" | "GEOGRAPHICCRS" | "GEODCRS" => (2048, 2),
+            _ => return None,
+        };
+        let code = wkt_children(body).into_iter().rev().find_map(|c| {
+            let (k, b) = wkt_node(c)?;
+            if k != "AUTHORITY" && k != "ID" {
+                return None;
+            }
+            let parts = wkt_children(b);
+            let name = parts.first()?.trim().trim_matches('"');
+            if !name.eq_ignore_ascii_case("EPSG") {
+                return None;
+            }
+            parts.get(1)?.trim().trim_matches('"').parse::<u16>().ok()
+        })?;
+        let citation = format!("{}|", wkt.trim());
+        Some(GeoKeys {
+            directory: vec![
+                1,
+                1,
+                0,
+                3,
+                1024,
+                0,
+                1,
+                key.1,
+                1026,
+                34737,
+                citation.len() as u16,
+                0,
+                key.0,
+                0,
+                1,
+                code,
+            ],
+            doubles: Vec::new(),
+            ascii: citation,
+        })
+    }
+
     /// The EPSG code of the projected (3072) or else geographic (2048) CRS, if any.
     pub fn epsg(&self) -> Option<u16> {
         let entries = self.directory.get(4..)?;
@@ -84,6 +140,34 @@ impl GeoKeys {
         }
         found
     }
+}
+
+/// `KEYWORD[body]` → (KEYWORD upper-cased, body); `None` if `s` is not one node.
+fn wkt_node(s: &str) -> Option<(String, &str)> {
+    let s = s.trim();
+    let open = s.find(['[', '('])?;
+    let close = s.rfind([']', ')'])?;
+    (close > open).then(|| (s[..open].trim().to_ascii_uppercase(), &s[open + 1..close]))
+}
+
+/// The comma-separated children of a WKT node body, at depth 0 (quotes respected).
+fn wkt_children(body: &str) -> Vec<&str> {
+    let mut parts = Vec::new();
+    let (mut depth, mut quoted, mut start) = (0i32, false, 0);
+    for (i, ch) in body.char_indices() {
+        match ch {
+            '"' => quoted = !quoted,
+            '[' | '(' if !quoted => depth += 1,
+            ']' | ')' if !quoted => depth -= 1,
+            ',' if !quoted && depth == 0 => {
+                parts.push(&body[start..i]);
+                start = i + 1;
+            }
+            _ => {}
+        }
+    }
+    parts.push(&body[start..]);
+    parts
 }
 
 /// Points read from a file, ready for a grid.
@@ -247,6 +331,25 @@ mod tests {
         assert_eq!(c.elevation_out_of_range, 1);
         assert_eq!(c.min_m[2], 0.01);
         assert_eq!(c.origin_m[2], 0.0);
+    }
+
+    #[test]
+    fn wkt_crs_gives_its_epsg_code() {
+        let wkt1 = r#"PROJCS["WGS 84 / UTM zone 33N",GEOGCS["WGS 84",DATUM["WGS_1984",SPHEROID["WGS 84",6378137,298.257223563,AUTHORITY["EPSG","7030"]],AUTHORITY["EPSG","6326"]],AUTHORITY["EPSG","4326"]],PROJECTION["Transverse_Mercator"],UNIT["metre",1,AUTHORITY["EPSG","9001"]],AUTHORITY["EPSG","32633"]]"#;
+        let k = GeoKeys::from_wkt(wkt1).unwrap();
+        assert_eq!(k.epsg(), Some(32633));
+        let wkt2 = r#"PROJCRS["ETRS89 / UTM zone 32N",BASEGEOGCRS["ETRS89",DATUM["European Terrestrial Reference System 1989",ELLIPSOID["GRS 1980",6378137,298.257222101]],ID["EPSG",4258]],CONVERSION["UTM zone 32N",METHOD["Transverse Mercator",ID["EPSG",9807]]],CS[Cartesian,2],ID["EPSG",25832]]"#;
+        assert_eq!(GeoKeys::from_wkt(wkt2).unwrap().epsg(), Some(25832));
+        let compound = format!(
+            r#"COMPD_CS["UTM 33N + height",{wkt1},VERT_CS["EGM96",AUTHORITY["EPSG","5773"]]]"#
+        );
+        assert_eq!(GeoKeys::from_wkt(&compound).unwrap().epsg(), Some(32633));
+        let geog = r#"GEOGCS["WGS 84",DATUM["WGS_1984",SPHEROID["WGS 84",6378137,298.257223563]],AUTHORITY["EPSG","4326"]]"#;
+        assert_eq!(GeoKeys::from_wkt(geog).unwrap().epsg(), Some(4326));
+        assert_eq!(
+            GeoKeys::from_wkt(r#"PROJCS["local",UNIT["metre",1]]"#),
+            None
+        );
     }
 
     #[test]

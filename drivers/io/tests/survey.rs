@@ -190,7 +190,10 @@ fn every_las_point_lands_where_integer_binning_puts_it() {
     }
     assert_eq!(checked, 300);
     // The test means something only if many points lie exactly on edges.
-    let on_edge = raw.iter().filter(|r| (i64::from(r[0]) + ox) % 20 == 0).count();
+    let on_edge = raw
+        .iter()
+        .filter(|r| (i64::from(r[0]) + ox) % 20 == 0)
+        .count();
     assert!(on_edge > 2000, "{on_edge} points on x edges");
     assert_eq!(m.counts.accepted, raw.len() as u64);
 }
@@ -385,4 +388,45 @@ fn a_class_filter_that_keeps_nothing_says_so() {
     let msg = err.to_string();
     assert!(msg.contains("2 of other classes (--class)"), "{msg}");
     assert!(!msg.contains("no finite points"), "{msg}");
+}
+
+#[test]
+fn a_las_1_4_wkt_crs_reaches_the_geotiff() {
+    let wkt = r#"PROJCS["WGS 84 / UTM zone 33N",GEOGCS["WGS 84",DATUM["WGS_1984",SPHEROID["WGS 84",6378137,298.257223563]],AUTHORITY["EPSG","4326"]],PROJECTION["Transverse_Mercator"],UNIT["metre",1],AUTHORITY["EPSG","32633"]]"#;
+    let mut builder = las::Builder::from((1, 4));
+    builder.point_format = las::point::Format::new(6).unwrap();
+    let t = |offset| las::Transform {
+        scale: 0.01,
+        offset,
+    };
+    builder.transforms = las::Vector {
+        x: t(273_000.0),
+        y: t(5_274_000.0),
+        z: t(0.0),
+    };
+    let mut header = builder.into_header().unwrap();
+    header.set_wkt_crs(wkt.as_bytes().to_vec()).unwrap();
+    let mut writer = las::Writer::new(Cursor::new(Vec::new()), header).unwrap();
+    for i in 0..40 {
+        writer
+            .write_point(las::Point {
+                x: 273_000.1 + f64::from(i % 5) * 0.01,
+                y: 5_274_000.1,
+                z: 700.0 + f64::from(i % 3) * 0.01,
+                gps_time: Some(0.0),
+                ..Default::default()
+            })
+            .unwrap();
+    }
+    let bytes = writer.into_inner().unwrap().into_inner();
+    let m = map_bytes(bytes, Format::Las, &opts(0.2)).unwrap();
+    let keys = m.info.geo_keys.as_ref().expect("CRS keys from the WKT");
+    assert_eq!(keys.epsg(), Some(32633));
+    let tif = ri_io::write_geotiff(&m.layers, Some(keys)).unwrap();
+    let mut dec = tiff::decoder::Decoder::new(Cursor::new(tif)).unwrap();
+    let dir = dec
+        .get_tag_u16_vec(tiff::tags::Tag::GeoKeyDirectoryTag)
+        .unwrap();
+    let projected: Vec<&[u16]> = dir[4..].chunks(4).filter(|e| e[0] == 3072).collect();
+    assert_eq!(projected, [&[3072, 0, 1, 32633][..]]);
 }

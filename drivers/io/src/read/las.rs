@@ -427,5 +427,12 @@ fn geo_keys(header: &las::Header) -> Option<GeoKeys> {
             _ => {}
         }
     }
-    found.then_some(keys)
+    if found {
+        return Some(keys);
+    }
+    // LAS 1.4 point formats 6–10 must carry the CRS as OGC WKT instead.
+    header
+        .get_wkt_crs_bytes()
+        .and_then(|b| std::str::from_utf8(b).ok())
+        .and_then(|wkt| GeoKeys::from_wkt(wkt.trim_end_matches('\0')))
 }

@@ -45,6 +45,8 @@ pub struct MapSummary {
     pub stats: RiStats,
     /// Worker threads that binned the points.
     pub threads: usize,
+    /// The process's peak resident memory (bytes), where the OS reports it (Linux).
+    pub peak_rss_bytes: Option<u64>,
     /// Wall-clock seconds for reading and gridding.
     pub elapsed_s: f64,
 }
@@ -74,6 +76,7 @@ impl MapSummary {
             epsg: None,
             stats: map.stats(),
             threads: 1,
+            peak_rss_bytes: None,
             elapsed_s: 0.0,
         }
     }
