@@ -39,6 +39,9 @@ const MAX_INDEX_ABS: f64 = 4_503_599_627_370_496.0;
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Lattice {
     cell_size_m: f64,
+    /// 1 / cell size: a multiply per coordinate instead of a divide. Its rounding is
+    /// far inside the edge tolerance, so the cell found is the same.
+    cells_per_m: f64,
 }
 
 /// Why a [`Lattice`] was refused.
@@ -57,7 +60,10 @@ impl Lattice {
     /// A lattice of `cell_size_m` cells; finite and > 0.
     pub fn new(cell_size_m: f64) -> Result<Self, LatticeError> {
         if cell_size_m.is_finite() && cell_size_m > 0.0 {
-            Ok(Self { cell_size_m })
+            Ok(Self {
+                cell_size_m,
+                cells_per_m: 1.0 / cell_size_m,
+            })
         } else {
             Err(LatticeError)
         }
@@ -78,20 +84,19 @@ impl Lattice {
     /// to separate cells.
     #[inline]
     pub fn index_of(&self, x_m: f64) -> Option<i64> {
-        let q = x_m / self.cell_size_m;
+        let q = x_m * self.cells_per_m;
         if q.is_nan() || q.abs() >= MAX_INDEX_ABS {
             return None;
         }
-        let nearest = libm::round(q);
-        let edge = nearest * self.cell_size_m;
+        let nearest = floor_i64(q + 0.5);
+        let edge = nearest as f64 * self.cell_size_m;
         let tolerance = EDGE_SNAP_REL * x_m.abs().max(edge.abs());
-        let k = if (x_m - edge).abs() <= tolerance {
+        Some(if (x_m - edge).abs() <= tolerance {
             nearest
         } else {
             // Away from every edge by more than the rounding of q, so floor is exact.
-            libm::floor(q)
-        };
-        Some(k as i64)
+            floor_i64(q)
+        })
     }
 
     /// The cells a half-open window `[lo, hi)` touches, snapped outward to whole cells:
@@ -119,9 +124,23 @@ impl Lattice {
     }
 }
 
+/// `floor` of |q| < 2^52 by truncation (one instruction, no libm call): the integer
+/// part is exact in f64 there.
+#[inline]
+fn floor_i64(q: f64) -> i64 {
+    let t = q as i64;
+    if (t as f64) > q {
+        t - 1
+    } else {
+        t
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+    extern crate std;
+    use std::format;
 
     #[test]
     fn lattice_points_fill_one_per_cell() {
@@ -149,6 +168,47 @@ mod tests {
             let x = raw as f64 * 0.01 + offset;
             let exact = (raw + 27_300_000).div_euclid(20);
             assert_eq!(l.index_of(x), Some(exact), "raw = {raw}");
+        }
+    }
+
+    #[test]
+    fn decimals_bin_like_exact_rational_arithmetic() {
+        // x = m / 10^d and s = c / 10^e as a person writes them; the exact cell is
+        // floor(m · 10^e / (c · 10^d)) in integers. Coordinates up to UTM northings,
+        // a third of them exactly on an edge.
+        let mut state = 0x9E37_79B9_7F4A_7C15_u64;
+        let mut next = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        };
+        let sizes: [(i128, u32); 8] = [
+            (5, 2),
+            (1, 1),
+            (2, 1),
+            (25, 2),
+            (5, 1),
+            (1, 0),
+            (2, 0),
+            (5, 0),
+        ];
+        for _ in 0..200_000 {
+            let (c, e) = sizes[(next() % 8) as usize];
+            let d = (next() % 4) as u32;
+            let scale = 10_i128.pow(d);
+            let mut m = (next() % 10_000_000_000) as i128 - 3_000_000_000;
+            if next() % 3 == 0 {
+                // Snap m onto a cell edge: m · 10^e divisible by c · 10^d.
+                let unit = c * scale;
+                let num = m * 10_i128.pow(e);
+                m = (num - num.rem_euclid(unit)) / 10_i128.pow(e);
+            }
+            let exact = (m * 10_i128.pow(e)).div_euclid(c * scale) as i64;
+            let x: f64 = format!("{m}e-{d}").parse().unwrap();
+            let s: f64 = format!("{c}e-{e}").parse().unwrap();
+            let l = Lattice::new(s).unwrap();
+            assert_eq!(l.index_of(x), Some(exact), "x = {m}e-{d}, s = {c}e-{e}");
         }
     }
 
