@@ -183,7 +183,7 @@ mod tests {
             state ^= state << 17;
             state
         };
-        let sizes: [(i128, u32); 8] = [
+        let sizes: [(i128, u32); 12] = [
             (5, 2),
             (1, 1),
             (2, 1),
@@ -192,9 +192,13 @@ mod tests {
             (1, 0),
             (2, 0),
             (5, 0),
+            (3, 1),
+            (7, 1),
+            (15, 2),
+            (3, 2),
         ];
         for _ in 0..200_000 {
-            let (c, e) = sizes[(next() % 8) as usize];
+            let (c, e) = sizes[(next() % 12) as usize];
             let d = (next() % 4) as u32;
             let scale = 10_i128.pow(d);
             let mut m = (next() % 10_000_000_000) as i128 - 3_000_000_000;
