@@ -14,7 +14,6 @@
 //!   their own [`SurveyGrid`]; the grids are merged with Chan's formula at the end
 //!   (counts identical to one thread; σ equal to rounding).
 
-use std::collections::HashMap;
 use std::sync::mpsc;
 
 use ri_core::{Accumulator, CellState, Config, Lattice, PlaneFit, Welford64};
@@ -292,14 +291,86 @@ impl SurveyGeometry {
 }
 
 struct Tile<A> {
+    key: [i64; 2],
     cells: Box<[A]>,
+}
+
+/// Which tile holds tile key (tx, ty): a dense table over the tiles' bounding box,
+/// grown when a point lands outside it. A table look-up per point where a hash map
+/// would hash; the table has one entry per 4096 cells of the map's extent, which the
+/// cell limit bounds.
+#[derive(Default)]
+struct TileDirectory {
+    origin: [i64; 2],
+    size: [i64; 2],
+    slots: Vec<u32>,
+}
+
+impl TileDirectory {
+    const NONE: u32 = u32::MAX;
+
+    #[inline]
+    fn get(&self, key: [i64; 2]) -> Option<usize> {
+        let dx = key[0].wrapping_sub(self.origin[0]);
+        let dy = key[1].wrapping_sub(self.origin[1]);
+        if dx < 0 || dy < 0 || dx >= self.size[0] || dy >= self.size[1] {
+            return None;
+        }
+        let slot = *self.slots.get((dy * self.size[0] + dx) as usize)?;
+        (slot != Self::NONE).then_some(slot as usize)
+    }
+
+    /// Records tile `index` for `key`, growing the table (with a margin, so growth is
+    /// rare) to take it in.
+    fn insert(&mut self, key: [i64; 2], index: usize) {
+        let inside = |d: &TileDirectory| {
+            let dx = key[0] - d.origin[0];
+            let dy = key[1] - d.origin[1];
+            dx >= 0 && dy >= 0 && dx < d.size[0] && dy < d.size[1]
+        };
+        if !inside(self) {
+            let (lo, hi) = if self.slots.is_empty() {
+                (key, [key[0] + 1, key[1] + 1])
+            } else {
+                (
+                    [self.origin[0].min(key[0]), self.origin[1].min(key[1])],
+                    [
+                        (self.origin[0] + self.size[0]).max(key[0] + 1),
+                        (self.origin[1] + self.size[1]).max(key[1] + 1),
+                    ],
+                )
+            };
+            let margin = [(hi[0] - lo[0]) / 2 + 1, (hi[1] - lo[1]) / 2 + 1];
+            let origin = [lo[0] - margin[0] / 2, lo[1] - margin[1] / 2];
+            let size = [hi[0] - lo[0] + margin[0], hi[1] - lo[1] + margin[1]];
+            let mut slots = vec![Self::NONE; (size[0] * size[1]) as usize];
+            for ty in 0..self.size[1] {
+                for tx in 0..self.size[0] {
+                    let old = self.slots[(ty * self.size[0] + tx) as usize];
+                    let nx = tx + self.origin[0] - origin[0];
+                    let ny = ty + self.origin[1] - origin[1];
+                    slots[(ny * size[0] + nx) as usize] = old;
+                }
+            }
+            *self = TileDirectory {
+                origin,
+                size,
+                slots,
+            };
+        }
+        let dx = key[0] - self.origin[0];
+        let dy = key[1] - self.origin[1];
+        if let Some(slot) = self.slots.get_mut((dy * self.size[0] + dx) as usize) {
+            *slot = index as u32;
+        }
+    }
 }
 
 /// A sparse grid of survey cells over the world lattice.
 pub struct SurveyGrid<A: SurveyCell> {
     geometry: SurveyGeometry,
     tiles: Vec<Tile<A>>,
-    index: HashMap<[i64; 2], usize>,
+    index: TileDirectory,
     /// The tile of the previous point: survey points come in scan order, so most
     /// points land in the same tile as the one before.
     last: Option<([i64; 2], usize)>,
@@ -314,7 +385,7 @@ impl<A: SurveyCell> SurveyGrid<A> {
         SurveyGrid {
             geometry,
             tiles: Vec::new(),
-            index: HashMap::new(),
+            index: TileDirectory::default(),
             last: None,
             bbox: None,
             counts: SurveyCounts::default(),
@@ -337,8 +408,8 @@ impl<A: SurveyCell> SurveyGrid<A> {
                 return Ok(i);
             }
         }
-        let i = match self.index.get(&key) {
-            Some(&i) => i,
+        let i = match self.index.get(key) {
+            Some(i) => i,
             None => {
                 if let (None, Some(cell)) = (self.geometry.window, cell) {
                     let [x0, y0, x1, y1] =
@@ -351,6 +422,7 @@ impl<A: SurveyCell> SurveyGrid<A> {
                     )?;
                 }
                 self.tiles.push(Tile {
+                    key,
                     cells: vec![A::EMPTY; TILE_CELLS].into_boxed_slice(),
                 });
                 let i = self.tiles.len() - 1;
@@ -439,11 +511,8 @@ impl<A: SurveyCell> SurveyGrid<A> {
         }
         self.counts += other.counts;
         self.bbox = bbox;
-        for (key, &j) in &other.index {
-            let Some(src) = other.tiles.get(j) else {
-                continue;
-            };
-            let i = self.tile_index(*key, None)?;
+        for src in &other.tiles {
+            let i = self.tile_index(src.key, None)?;
             if let Some(dst) = self.tiles.get_mut(i) {
                 for (d, s) in dst.cells.iter_mut().zip(src.cells.iter()) {
                     if !d.merge(s) {
@@ -491,10 +560,8 @@ impl<A: SurveyCell> SurveyGrid<A> {
         map.elevation_origin_m = g.z_origin_m;
         map.clearance_m = clearance_m;
         map.min_points = min_points;
-        for (key, &t) in &self.index {
-            let Some(tile) = self.tiles.get(t) else {
-                continue;
-            };
+        for tile in &self.tiles {
+            let key = tile.key;
             for (local, cell) in tile.cells.iter().enumerate() {
                 if cell.count() == 0 {
                     continue;
@@ -766,4 +833,35 @@ fn run<A: SurveyCell>(
         }
         Ok(merged.unwrap_or_else(|| SurveyGrid::new(geometry)))
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn tile_directory_finds_what_a_hash_map_finds() {
+        let mut dir = TileDirectory::default();
+        let mut reference = std::collections::HashMap::new();
+        let mut state = 12345_u64;
+        for i in 0..5000 {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1);
+            let key = [
+                ((state >> 33) % 301) as i64 - 150,
+                ((state >> 45) % 97) as i64 - 40,
+            ];
+            if let std::collections::hash_map::Entry::Vacant(e) = reference.entry(key) {
+                e.insert(i);
+                dir.insert(key, i);
+            }
+            for (k, &v) in reference.iter().take(50) {
+                assert_eq!(dir.get(*k), Some(v));
+            }
+        }
+        for (k, &v) in &reference {
+            assert_eq!(dir.get(*k), Some(v));
+        }
+        assert_eq!(dir.get([10_000, 0]), None);
+        assert_eq!(dir.get([i64::MIN, i64::MAX]), None);
+    }
 }

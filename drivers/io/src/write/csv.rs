@@ -22,15 +22,19 @@ pub fn write_csv(map: &MapLayers) -> Vec<u8> {
     let mut s = String::with_capacity(64 * map.cells.len() + 64);
     s.push_str(CSV_HEADER);
     s.push('\n');
+    // Cell centres to the nanometre (they are derived, not stored), formatted once per
+    // column and per row; mean, σ and RI in the shortest form that reads back as the
+    // same f64.
+    let xs: Vec<String> = (0..map.cols)
+        .map(|col| nm(map.cell_center_m(col, 0)[0]))
+        .collect();
     for row in 0..map.rows {
-        for col in 0..map.cols {
+        let y = nm(map.cell_center_m(0, row)[1]);
+        for (col, x) in (0..map.cols).zip(&xs) {
             let Some(c) = map.cell(col, row) else {
                 continue;
             };
-            let [x, y] = map.cell_center_m(col, row);
-            // Cell centres to the nanometre (they are derived, not stored); mean, σ
-            // and RI in the shortest form that reads back as the same f64.
-            let _ = write!(s, "{col},{row},{},{},{},", nm(x), nm(y), c.count);
+            let _ = write!(s, "{col},{row},{x},{y},{},", c.count);
             if c.mean_m.is_finite() {
                 let _ = write!(s, "{}", map.elevation_origin_m + c.mean_m);
             }
