@@ -431,3 +431,279 @@ fn las_class_filter_keeps_only_the_given_codes() {
     // A class filter on a format without classes is refused.
     assert!(read_cloud(b"0 0 0\n1 1 1\n", Format::Xyz, &ground_only).is_err());
 }
+
+// --- Issue #9, defect 4: XYZ/CSV must never misread silently. ---
+
+#[test]
+fn xyz_empty_field_is_an_error_naming_the_line_not_a_column_shift() {
+    // Merging separator runs used to read `0.1,0.1,,250` as z = 250.
+    let opts = ReadOptions::default();
+    let text = "0.0,0.0,100.0\n0.1,0.1,,250\n0.2,0.2,100.0\n";
+    let err = read_cloud(text.as_bytes(), Format::Xyz, &opts).expect_err("empty z");
+    let msg = err.to_string();
+    assert!(
+        matches!(err, ReadError::Malformed { .. })
+            && msg.contains("line 2")
+            && msg.contains("empty"),
+        "{msg}"
+    );
+    // Tab-separated: an empty cell is just as much an error.
+    let err = read_cloud(b"1\t2\t3\n4\t\t6\t7\n", Format::Xyz, &opts).expect_err("empty y");
+    assert!(err.to_string().contains("line 2"), "{err}");
+    // An empty field in a column that is not x, y or z shifts nothing and is fine.
+    let cloud = read_cloud(b"x,y,z,i\n1,2,3,\n4,5,6,9\n", Format::Xyz, &opts).expect("read");
+    assert_points(&cloud, &[[1.0, 2.0, 3.0], [4.0, 5.0, 6.0]], 1e-5);
+}
+
+#[test]
+fn xyz_semicolons_with_decimal_commas_read_as_numbers() {
+    // A European spreadsheet export: `;` between fields, `,` as the decimal mark.
+    let expected: Vec<[f64; 3]> = (0..50)
+        .map(|i| {
+            let f = f64::from(i);
+            [0.12 + f, 3.4 + 0.5 * f, 0.5 + 0.01 * f]
+        })
+        .collect();
+    let mut text = String::from("x;y;z\n");
+    for p in &expected {
+        let s = format!("{:.2};{:.2};{:.2}\n", p[0], p[1], p[2]).replace('.', ",");
+        text.push_str(&s);
+    }
+    assert!(text.contains("0,12;3,40;0,50"), "{text}");
+    let cloud = read_cloud(text.as_bytes(), Format::Xyz, &ReadOptions::default()).expect("read");
+    assert_points(&cloud, &expected, 1e-5);
+    // Without a header too.
+    let cloud = read_cloud(
+        b"0,12;3,4;0,5\n1;2;3\n",
+        Format::Xyz,
+        &ReadOptions::default(),
+    )
+    .expect("read");
+    assert_points(&cloud, &[[0.12, 3.4, 0.5], [1.0, 2.0, 3.0]], 1e-5);
+}
+
+#[test]
+fn xyz_cr_only_line_ends_read_every_point() {
+    let pts = utm_points();
+    let mut text = String::new();
+    for p in pts.iter().take(100) {
+        text.push_str(&format!("{:.3} {:.3} {:.3}\r", p[0], p[1], p[2]));
+    }
+    let cloud = read_cloud(text.as_bytes(), Format::Xyz, &ReadOptions::default()).expect("read");
+    assert_points(&cloud, &pts[..100], 0.0006);
+    // Line numbers count CR-only line ends too.
+    let err = read_cloud(
+        b"1 2 3\r4 5 6\r7 8\r9 9 9\r",
+        Format::Xyz,
+        &ReadOptions::default(),
+    )
+    .expect_err("short line");
+    assert!(err.to_string().contains("line 3"), "{err}");
+}
+
+#[test]
+fn xyz_utf8_bom_keeps_the_first_point_and_the_header() {
+    let opts = ReadOptions::default();
+    // No header: the first line is a point.
+    let bytes = b"\xEF\xBB\xBF1.5 2.5 3.5\n4 5 6\n";
+    assert_eq!(Format::detect(None, bytes), Ok(Format::Xyz));
+    let cloud = read_cloud(bytes, Format::Xyz, &opts).expect("read");
+    assert_points(&cloud, &[[1.5, 2.5, 3.5], [4.0, 5.0, 6.0]], 1e-5);
+    // A header after the BOM still names the columns: z first.
+    let bytes = b"\xEF\xBB\xBFz,x,y\n30,10,20\n31,11,21\n";
+    let cloud = read_cloud(bytes, Format::Xyz, &opts).expect("read");
+    assert_points(&cloud, &[[10.0, 20.0, 30.0], [11.0, 21.0, 31.0]], 1e-5);
+}
+
+#[test]
+fn xyz_separator_is_decided_once_per_file() {
+    let opts = ReadOptions::default();
+    // Spaces after commas are part of the comma layout.
+    let cloud = read_cloud(b"1, 2, 3\n4, 5, 6\n", Format::Xyz, &opts).expect("read");
+    assert_points(&cloud, &[[1.0, 2.0, 3.0], [4.0, 5.0, 6.0]], 1e-5);
+    // A line in another layout is an error naming it, not a guess.
+    let err = read_cloud(b"1,2,3\n4 5 6\n", Format::Xyz, &opts).expect_err("mixed");
+    assert!(err.to_string().contains("line 2"), "{err}");
+    // Runs of spaces (aligned columns) are one separator.
+    let cloud = read_cloud(b"  1   2    3\n 10  20   30\n", Format::Xyz, &opts).expect("read");
+    assert_points(&cloud, &[[1.0, 2.0, 3.0], [10.0, 20.0, 30.0]], 1e-5);
+}
+
+// --- Issue #9, defect 5: PCD padding fields. ---
+
+/// Points with an intensity that differs from z, so a shifted column shows.
+fn padded_points() -> Vec<([f64; 3], f32)> {
+    (0..40)
+        .map(|i| {
+            let f = f64::from(i);
+            (
+                [10.0 + f, 20.0 + 0.5 * f, 1.25 + 0.01 * f],
+                500.0 + i as f32,
+            )
+        })
+        .collect()
+}
+
+#[test]
+fn pcd_padding_field_before_z_does_not_shift_columns() {
+    let pts = padded_points();
+    let expected: Vec<[f64; 3]> = pts.iter().map(|(p, _)| *p).collect();
+    let opts = ReadOptions::default();
+    // PCL names padding `_`; here 4 bytes of it sit between y and z.
+    let fields = "x y _ z intensity";
+    let (size, ty, count) = ("8 8 1 8 4", "F F U F F", "1 1 4 1 1");
+
+    let mut text = pcd_header("ascii", pts.len(), fields, size, ty, count);
+    for (p, i) in &pts {
+        text.push_str(&format!("{} {} 0 0 0 0 {} {}\n", p[0], p[1], p[2], i));
+    }
+    let cloud = read_cloud(text.as_bytes(), Format::Pcd, &opts).expect("ascii");
+    assert_points(&cloud, &expected, 1e-5);
+
+    let mut bin = pcd_header("binary", pts.len(), fields, size, ty, count).into_bytes();
+    for (p, i) in &pts {
+        bin.extend_from_slice(&p[0].to_le_bytes());
+        bin.extend_from_slice(&p[1].to_le_bytes());
+        bin.extend_from_slice(&[0xAB; 4]);
+        bin.extend_from_slice(&p[2].to_le_bytes());
+        bin.extend_from_slice(&i.to_le_bytes());
+    }
+    let cloud = read_cloud(&bin, Format::Pcd, &opts).expect("binary");
+    assert_points(&cloud, &expected, 1e-5);
+
+    // Padding first, as in PCL's aligned point types.
+    let mut bin = pcd_header(
+        "binary",
+        pts.len(),
+        "_ x y z",
+        "4 8 8 8",
+        "F F F F",
+        "1 1 1 1",
+    )
+    .into_bytes();
+    for (p, _) in &pts {
+        bin.extend_from_slice(&[0u8; 4]);
+        p.iter()
+            .for_each(|v| bin.extend_from_slice(&v.to_le_bytes()));
+    }
+    let cloud = read_cloud(&bin, Format::Pcd, &opts).expect("binary, padding first");
+    assert_points(&cloud, &expected, 1e-5);
+}
+
+/// binary_compressed written by `pcd-rs`'s own writer (an LZF block, column-major).
+fn pcd_compressed(pts: &[([f64; 3], f32)]) -> Vec<u8> {
+    use pcd_rs::{DataKind, DynRecord, Field, Schema, ValueKind, WriterInit};
+    let schema: Schema = [
+        ("x", ValueKind::F64, 1),
+        ("y", ValueKind::F64, 1),
+        ("_", ValueKind::U8, 4),
+        ("z", ValueKind::F64, 1),
+        ("intensity", ValueKind::F32, 1),
+    ]
+    .into_iter()
+    .collect();
+    let mut out = Cursor::new(Vec::new());
+    let mut writer = WriterInit {
+        width: pts.len() as u64,
+        height: 1,
+        viewpoint: Default::default(),
+        data_kind: DataKind::BinaryCompressed,
+        schema: Some(schema),
+        version: None,
+    }
+    .build_from_writer::<DynRecord, _>(&mut out)
+    .expect("writer");
+    for (p, i) in pts {
+        writer
+            .push(&DynRecord(vec![
+                Field::F64(vec![p[0]]),
+                Field::F64(vec![p[1]]),
+                Field::U8(vec![7; 4]),
+                Field::F64(vec![p[2]]),
+                Field::F32(vec![*i]),
+            ]))
+            .expect("push");
+    }
+    writer.finish().expect("finish");
+    out.into_inner()
+}
+
+#[test]
+fn pcd_binary_compressed_with_padding_reads_z_from_z() {
+    let pts = padded_points();
+    let expected: Vec<[f64; 3]> = pts.iter().map(|(p, _)| *p).collect();
+    let bytes = pcd_compressed(&pts);
+    assert!(
+        String::from_utf8_lossy(&bytes).contains("DATA binary_compressed"),
+        "the writer made a compressed file"
+    );
+    let cloud = read_cloud(&bytes, Format::Pcd, &ReadOptions::default()).expect("read");
+    assert_points(&cloud, &expected, 1e-5);
+    // A cut block, and sizes that lie, are errors.
+    let r = read_cloud(
+        &bytes[..bytes.len() - 9],
+        Format::Pcd,
+        &ReadOptions::default(),
+    );
+    assert!(matches!(r, Err(ReadError::Truncated { .. })), "{r:?}");
+    let at = bytes
+        .windows(22)
+        .position(|w| w == b"DATA binary_compressed")
+        .expect("DATA line")
+        + 23;
+    let mut lying = bytes.clone();
+    // Decompressed size: claims 4 GB.
+    lying[at + 4..at + 8].copy_from_slice(&u32::MAX.to_le_bytes());
+    let r = read_cloud(&lying, Format::Pcd, &ReadOptions::default());
+    assert!(matches!(r, Err(ReadError::Malformed { .. })), "{r:?}");
+}
+
+// --- PLY: the vertex element anywhere, either endianness, any property types. ---
+
+#[test]
+fn ply_vertex_after_another_element_big_endian_mixed_types() {
+    // A face list first, then vertices with int x, float y, double z and a list.
+    let header = "ply\nformat binary_big_endian 1.0\nelement face 2\n\
+                  property list uchar int vertex_indices\nelement vertex 3\nproperty uchar flag\n\
+                  property int x\nproperty float y\nproperty list uchar short extra\n\
+                  property double z\nend_header\n";
+    let mut bytes = header.as_bytes().to_vec();
+    for face in [[0i32, 1, 2], [2, 1, 0]] {
+        bytes.push(3);
+        face.iter()
+            .for_each(|v| bytes.extend_from_slice(&v.to_be_bytes()));
+    }
+    let expected: [[f64; 3]; 3] = [
+        [-7.0, 2.5, 1000.125],
+        [100_000.0, -0.25, 0.0],
+        [3.0, 4.0, 5.0],
+    ];
+    for (k, p) in expected.iter().enumerate() {
+        bytes.push(9);
+        bytes.extend_from_slice(&(p[0] as i32).to_be_bytes());
+        bytes.extend_from_slice(&(p[1] as f32).to_be_bytes());
+        bytes.push(k as u8);
+        (0..k).for_each(|j| bytes.extend_from_slice(&(j as i16).to_be_bytes()));
+        bytes.extend_from_slice(&p[2].to_be_bytes());
+    }
+    let cloud = read_cloud(&bytes, Format::Ply, &ReadOptions::default()).expect("read");
+    assert_points(&cloud, &expected, 1e-5);
+    let r = read_cloud(
+        &bytes[..bytes.len() - 1],
+        Format::Ply,
+        &ReadOptions::default(),
+    );
+    assert!(matches!(r, Err(ReadError::Truncated { .. })), "{r:?}");
+
+    // The same in ascii, with CR LF line ends.
+    let mut text = header
+        .replace("binary_big_endian", "ascii")
+        .replace('\n', "\r\n");
+    text.push_str("3 0 1 2\r\n3 2 1 0\r\n");
+    for (k, p) in expected.iter().enumerate() {
+        let extra: String = (0..k).map(|j| format!(" {j}")).collect();
+        text.push_str(&format!("9 {} {} {k}{extra} {}\r\n", p[0], p[1], p[2]));
+    }
+    let cloud = read_cloud(text.as_bytes(), Format::Ply, &ReadOptions::default()).expect("ascii");
+    assert_points(&cloud, &expected, 1e-5);
+}

@@ -10,7 +10,6 @@ pub use source::{PointSource, ReadSeek, SourceInfo};
 
 use crate::cloud::{PointCloud, UpAxis};
 use std::fmt;
-use std::io::Read;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
 /// A point-cloud file format.
@@ -76,7 +75,9 @@ impl Format {
         if let Some(f) = by_ext {
             return Ok(f);
         }
-        let head = &bytes[..bytes.len().min(4096)];
+        // Windows tools start UTF-8 text with a byte-order mark.
+        let text = bytes.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(bytes);
+        let head = &text[..text.len().min(4096)];
         let printable = head
             .iter()
             .all(|&b| b.is_ascii_graphic() || b.is_ascii_whitespace());
@@ -205,10 +206,12 @@ impl ReadError {
 }
 
 /// Opens a streaming reader over `input` (`len_bytes` long: size checks compare the
-/// header's claims with it). LAS/LAZ stream a batch at a time; the other formats are
-/// read whole for now and served in chunks.
+/// header's claims with it). Every format streams: LAS/LAZ a batch at a time, PCD and
+/// PLY a record (or line) at a time, XYZ a line at a time, each through bounded
+/// buffers, so memory does not grow with the file (PCD binary_compressed, one LZF block
+/// by design, is the exception: see `pcd.rs`).
 pub fn open_source(
-    mut input: Box<dyn ReadSeek>,
+    input: Box<dyn ReadSeek>,
     len_bytes: u64,
     format: Format,
     options: &ReadOptions,
@@ -229,31 +232,18 @@ pub fn open_source(
                     inner: las::open(input, len_bytes, format, classes)?,
                     up,
                 })),
-                Format::Pcd | Format::Ply | Format::Xyz => {
-                    let mut bytes = Vec::new();
-                    input
-                        .read_to_end(&mut bytes)
-                        .map_err(|e| ReadError::Malformed {
-                            format,
-                            detail: e.to_string(),
-                        })?;
-                    let mut points = Vec::new();
-                    let noop = &mut |_, _| {};
-                    match format {
-                        Format::Pcd => pcd::read(&bytes, &mut points, noop)?,
-                        Format::Ply => ply::read(&bytes, &mut points, noop)?,
-                        _ => xyz::read(&bytes, &mut points, noop)?,
-                    }
-                    Box::new(Guarded(source::Remapped {
-                        inner: source::Buffered {
-                            format,
-                            info: SourceInfo::default(),
-                            points,
-                            next: 0,
-                        },
-                        up,
-                    }))
-                }
+                Format::Pcd => Box::new(Guarded(source::Remapped {
+                    inner: pcd::open(input, len_bytes)?,
+                    up,
+                })),
+                Format::Ply => Box::new(Guarded(source::Remapped {
+                    inner: ply::open(input, len_bytes)?,
+                    up,
+                })),
+                Format::Xyz => Box::new(Guarded(source::Remapped {
+                    inner: xyz::open(input, len_bytes),
+                    up,
+                })),
             })
         },
     )?;
