@@ -6,7 +6,8 @@ Makes the survey once (gen_survey.py; cached in --dir by point count), then for 
 and LAZ runs `ri map FILE --cell 1 --csv` and reference_numpy.py, best of --runs.
 Every ri map is checked cell by cell against the reference (counts identical, std
 within 1e-6 relative); any difference fails the run after the table is printed.
---big N adds ri alone on an N-point LAS (the numpy script would need ~50 B/point).
+--big N adds ri alone on an N-point LAS (the numpy script would need ~60 B/point:
+12 GB at 200 M).
 """
 
 import argparse
@@ -156,7 +157,7 @@ def main():
         print(f"big las: ri peak RSS {rss_mb:.0f} MB, target <= 300 MB: "
               f"{'met' if rss_mb <= 300 else 'NOT met'}")
     if failures:
-        print("\nCROSS-CHECK FAILED: ri map and the numpy reference disagree:", *failures, sep="\n  ")
+        print("\nCHECK FAILED:", *failures, sep="\n  ")
         sys.exit(1)
     print("cross-check: ri map = the numpy reference on every cell (count, std, state)")
 
