@@ -112,6 +112,78 @@ fn ply(binary: bool) -> Vec<u8> {
     out
 }
 
+/// binary_compressed, written by `pcd-rs` (an LZF block), with a padding field.
+fn pcd_compressed() -> Vec<u8> {
+    use pcd_rs::{DataKind, DynRecord, Field, Schema, ValueKind, WriterInit};
+    let schema: Schema = [
+        ("x", ValueKind::F64, 1),
+        ("_", ValueKind::U8, 4),
+        ("y", ValueKind::F64, 1),
+        ("z", ValueKind::F64, 1),
+    ]
+    .into_iter()
+    .collect();
+    let pts = points();
+    let mut out = Cursor::new(Vec::new());
+    let mut w = WriterInit {
+        width: pts.len() as u64,
+        height: 1,
+        viewpoint: Default::default(),
+        data_kind: DataKind::BinaryCompressed,
+        schema: Some(schema),
+        version: None,
+    }
+    .build_from_writer::<DynRecord, _>(&mut out)
+    .expect("writer");
+    for p in &pts {
+        w.push(&DynRecord(vec![
+            Field::F64(vec![p[0]]),
+            Field::U8(vec![0; 4]),
+            Field::F64(vec![p[1]]),
+            Field::F64(vec![p[2]]),
+        ]))
+        .expect("push");
+    }
+    w.finish().expect("finish");
+    out.into_inner()
+}
+
+/// Big-endian PLY with a face list before the vertices and a list in each vertex.
+fn ply_faces_first() -> Vec<u8> {
+    let pts = points();
+    let mut out = format!(
+        "ply\nformat binary_big_endian 1.0\nelement face 40\nproperty list uchar int vertex_indices\n\
+         element vertex {}\nproperty float x\nproperty list uchar short extra\nproperty double y\n\
+         property double z\nend_header\n",
+        pts.len()
+    )
+    .into_bytes();
+    for f in 0..40i32 {
+        out.push(3);
+        [f, f + 1, f + 2]
+            .iter()
+            .for_each(|v| out.extend_from_slice(&v.to_be_bytes()));
+    }
+    for (i, p) in pts.iter().enumerate() {
+        out.extend_from_slice(&(p[0] as f32).to_be_bytes());
+        out.push((i % 3) as u8);
+        (0..i % 3).for_each(|j| out.extend_from_slice(&(j as i16).to_be_bytes()));
+        out.extend_from_slice(&p[1].to_be_bytes());
+        out.extend_from_slice(&p[2].to_be_bytes());
+    }
+    out
+}
+
+/// CSV with a BOM, a header naming the columns and decimal commas after `;`.
+fn csv_semicolons() -> Vec<u8> {
+    let mut out = b"\xEF\xBB\xBFz;x;y;intensity\r\n".to_vec();
+    for p in points() {
+        let line = format!("{:.3};{:.3};{:.3};7\r\n", p[2], p[0], p[1]).replace('.', ",");
+        out.extend_from_slice(line.as_bytes());
+    }
+    out
+}
+
 fn xyz() -> Vec<u8> {
     points()
         .iter()
@@ -172,6 +244,13 @@ fn mutated_files_never_panic() {
         ("ply ascii", Format::Ply, ply(false)),
         ("ply binary", Format::Ply, ply(true)),
         ("xyz", Format::Xyz, xyz()),
+        ("pcd binary_compressed", Format::Pcd, pcd_compressed()),
+        (
+            "ply big-endian, faces first",
+            Format::Ply,
+            ply_faces_first(),
+        ),
+        ("csv ; decimal commas, BOM", Format::Xyz, csv_semicolons()),
     ];
     let mut rng = Rng(7);
     let mut report = Vec::new();
@@ -198,6 +277,7 @@ fn mutated_files_never_panic() {
         report.push(format!("{name}: {panics} panics, {errors} errors of 400"));
     }
     let _ = std::panic::take_hook();
+    eprintln!("{report:#?}");
     let total: usize = PANICS.load(Ordering::SeqCst);
     assert_eq!(total, 0, "parsers panicked: {report:#?}");
 }
