@@ -88,6 +88,15 @@ impl Lattice {
         if q.is_nan() || q.abs() >= MAX_INDEX_ABS {
             return None;
         }
+        let floor = floor_i64(q);
+        // Most points are nowhere near an edge: then floor is the answer. "Near" is
+        // generous (2^-40 of |q| plus 2^-30 cells, far beyond the rounding of q) so
+        // the careful test below sees every point it could change.
+        let frac = q - floor as f64;
+        let near = q.abs() * (1.0 / 1_099_511_627_776.0) + 1.0 / 1_073_741_824.0;
+        if frac > near && frac < 1.0 - near {
+            return Some(floor);
+        }
         let nearest = floor_i64(q + 0.5);
         let edge = nearest as f64 * self.cell_size_m;
         let tolerance = EDGE_SNAP_REL * x_m.abs().max(edge.abs());

@@ -402,12 +402,10 @@ impl<A: SurveyCell> SurveyGrid<A> {
         &self.geometry
     }
 
+    /// The tile for `key`, creating it (after the size check, for a point's `cell`) if
+    /// needed. Out of line: most points find their tile in `last`.
+    #[inline(never)]
     fn tile_index(&mut self, key: [i64; 2], cell: Option<[i64; 2]>) -> Result<usize, MapError> {
-        if let Some((k, i)) = self.last {
-            if k == key {
-                return Ok(i);
-            }
-        }
         let i = match self.index.get(key) {
             Some(i) => i,
             None => {
@@ -437,57 +435,83 @@ impl<A: SurveyCell> SurveyGrid<A> {
     /// Adds world points (input coordinates, map frame, metres). Rejected points are
     /// counted; only a map that would exceed the cell limit stops the ingest.
     pub fn push_points(&mut self, points_m: &[[f64; 3]]) -> Result<(), MapError> {
-        for &p in points_m {
-            self.push(p)?;
-        }
-        Ok(())
-    }
-
-    #[inline]
-    fn push(&mut self, [x, y, z]: [f64; 3]) -> Result<(), MapError> {
         let g = self.geometry;
-        self.counts.points_in += 1;
-        if !(x.is_finite() && y.is_finite() && z.is_finite()) {
-            self.counts.non_finite += 1;
-            return Ok(());
-        }
-        if z < g.z_range_m[0] || z > g.z_range_m[1] {
-            self.counts.elevation_out_of_range += 1;
-            return Ok(());
-        }
-        let (Some(kx), Some(ky)) = (g.lattice.index_of(x), g.lattice.index_of(y)) else {
-            self.counts.outside_bounds += 1;
-            return Ok(());
-        };
-        if let Some(w) = g.window {
-            let b = w.bounds_m;
-            let c = w.cells;
-            let inside = x >= b[0] && x < b[2] && y >= b[1] && y < b[3];
-            if !inside || kx < c[0] || kx >= c[2] || ky < c[1] || ky >= c[3] {
-                self.counts.outside_bounds += 1;
-                return Ok(());
+        let mut counts = self.counts;
+        // Accepted cells' bounding box, kept branch-free here (empty while lo > hi).
+        let mut bbox = self
+            .bbox
+            .unwrap_or([i64::MAX, i64::MAX, i64::MIN, i64::MIN]);
+        let mut result = Ok(());
+        for &[x, y, z] in points_m {
+            counts.points_in += 1;
+            if !(x.is_finite() && y.is_finite() && z.is_finite()) {
+                counts.non_finite += 1;
+                continue;
+            }
+            if z < g.z_range_m[0] || z > g.z_range_m[1] {
+                counts.elevation_out_of_range += 1;
+                continue;
+            }
+            let (Some(kx), Some(ky)) = (g.lattice.index_of(x), g.lattice.index_of(y)) else {
+                counts.outside_bounds += 1;
+                continue;
+            };
+            if let Some(w) = g.window {
+                let b = w.bounds_m;
+                let c = w.cells;
+                let inside = x >= b[0] && x < b[2] && y >= b[1] && y < b[3];
+                if !inside || kx < c[0] || kx >= c[2] || ky < c[1] || ky >= c[3] {
+                    counts.outside_bounds += 1;
+                    continue;
+                }
+            }
+            let key = [kx.div_euclid(TILE), ky.div_euclid(TILE)];
+            let local = (ky.rem_euclid(TILE) * TILE + kx.rem_euclid(TILE)) as usize;
+            let t = match self.last {
+                Some((k, i)) if k == key => i,
+                _ => match self.index.get(key) {
+                    Some(i) => {
+                        self.last = Some((key, i));
+                        i
+                    }
+                    None => {
+                        if bbox[0] <= bbox[2] {
+                            self.bbox = Some(bbox);
+                        }
+                        match self.tile_index(key, Some([kx, ky])) {
+                            Ok(i) => i,
+                            Err(e) => {
+                                result = Err(e);
+                                break;
+                            }
+                        }
+                    }
+                },
+            };
+            let dx = x - g.lattice.edge_m(kx);
+            let dy = y - g.lattice.edge_m(ky);
+            let pushed = self
+                .tiles
+                .get_mut(t)
+                .and_then(|tile| tile.cells.get_mut(local))
+                .is_some_and(|cell| cell.push_survey(dx, dy, z - g.z_origin_m));
+            if pushed {
+                counts.accepted += 1;
+                bbox = [
+                    bbox[0].min(kx),
+                    bbox[1].min(ky),
+                    bbox[2].max(kx),
+                    bbox[3].max(ky),
+                ];
+            } else {
+                counts.cell_full += 1;
             }
         }
-        let key = [kx.div_euclid(TILE), ky.div_euclid(TILE)];
-        let local = (ky.rem_euclid(TILE) * TILE + kx.rem_euclid(TILE)) as usize;
-        let t = self.tile_index(key, Some([kx, ky]))?;
-        let dx = x - g.lattice.edge_m(kx);
-        let dy = y - g.lattice.edge_m(ky);
-        let pushed = self
-            .tiles
-            .get_mut(t)
-            .and_then(|tile| tile.cells.get_mut(local))
-            .is_some_and(|cell| cell.push_survey(dx, dy, z - g.z_origin_m));
-        if pushed {
-            self.counts.accepted += 1;
-            self.bbox = Some(match self.bbox {
-                None => [kx, ky, kx, ky],
-                Some([x0, y0, x1, y1]) => [x0.min(kx), y0.min(ky), x1.max(kx), y1.max(ky)],
-            });
-        } else {
-            self.counts.cell_full += 1;
+        self.counts = counts;
+        if bbox[0] <= bbox[2] {
+            self.bbox = Some(bbox);
         }
-        Ok(())
+        result
     }
 
     /// Folds `other` (same geometry) into this grid, cell by cell (Chan's merge).
@@ -512,7 +536,10 @@ impl<A: SurveyCell> SurveyGrid<A> {
         self.counts += other.counts;
         self.bbox = bbox;
         for src in &other.tiles {
-            let i = self.tile_index(src.key, None)?;
+            let i = match self.last {
+                Some((k, i)) if k == src.key => i,
+                _ => self.tile_index(src.key, None)?,
+            };
             if let Some(dst) = self.tiles.get_mut(i) {
                 for (d, s) in dst.cells.iter_mut().zip(src.cells.iter()) {
                     if !d.merge(s) {

@@ -144,7 +144,24 @@ impl PointSource for LasSource {
         }
         // x, y, z from the integer records, scale and offset, in f64.
         let pd = &self.batch;
-        let xyz = pd.x().zip(pd.y()).zip(pd.z()).map(|((x, y), z)| [x, y, z]);
+        // Decoded from the raw records (X, Y, Z are the first three little-endian i32s
+        // of every point format) with the header's scale and offset — what
+        // `PointData::x()` computes, without its per-value iterator overhead.
+        let t = *pd.transforms();
+        let record_len = pd.record_len();
+        let xyz = pd
+            .raw_bytes()
+            .chunks_exact(record_len.max(12))
+            .map(move |r| {
+                let int = |at: usize| {
+                    f64::from(i32::from_le_bytes([r[at], r[at + 1], r[at + 2], r[at + 3]]))
+                };
+                [
+                    int(0) * t.x.scale + t.x.offset,
+                    int(4) * t.y.scale + t.y.offset,
+                    int(8) * t.z.scale + t.z.offset,
+                ]
+            });
         match self.classes {
             None => out.extend(xyz),
             Some(keep) => {
