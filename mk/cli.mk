@@ -11,7 +11,7 @@ TEST_TARGETS += test-cli
 test-cli:
 	$(CARGO) build -p ri-io --target $(WASM_TARGET) --locked
 	$(CARGO) build -p ri-cli --locked
-	@for c in "" demo map cellsize; do \
+	@for c in "" demo map cellsize paper; do \
 	  $(or $(CARGO_TARGET_DIR),target)/debug/ri $$c --help >/dev/null || { echo "ri $$c --help failed"; exit 1; }; \
 	done
 	@echo "test-cli: ok"

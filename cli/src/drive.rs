@@ -38,6 +38,14 @@ pub enum MountPreset {
 }
 
 impl MountArgs {
+    /// The paper's mount with nothing overridden.
+    pub const PAPER: MountArgs = MountArgs {
+        mount: MountPreset::Paper,
+        mount_height: None,
+        pitch_deg: None,
+        max_range: None,
+    };
+
     /// The simulator settings for a drive over `terrain`, checked (ranges, then the
     /// folding rule), with errors that name the option.
     pub fn config(&self, terrain: TerrainKind, seed: u64) -> Result<SimConfig, CliError> {

@@ -1,7 +1,7 @@
 //! `ri` — terrain Roughness Index maps from point clouds, for UGV speed planning.
 //!
 //! Subcommands: `demo` (simulated SR4000 drives, no input needed), `map` (a file),
-//! `cellsize` (the paper's grid-size study). `ri <command> --help` for each.
+//! `cellsize` (the paper's grid-size study), `paper` (every result of the paper). `ri <command> --help` for each.
 
 mod cellsize;
 mod demo;
@@ -10,6 +10,7 @@ mod error;
 mod gridding;
 mod map_cmd;
 mod output;
+mod paper;
 mod progress;
 
 use clap::{Parser, Subcommand};
@@ -33,6 +34,9 @@ enum Command {
     /// Grid-size study: valid cells and effective range per cell size, and the
     /// smallest cell that sees far enough to stop.
     Cellsize(cellsize::CellsizeArgs),
+    /// The paper's results (worked example, grid size, terrains, timing) beside the
+    /// paper's values, with figures and a Markdown report.
+    Paper(paper::PaperArgs),
 }
 
 fn main() -> ExitCode {
@@ -41,6 +45,7 @@ fn main() -> ExitCode {
         Command::Demo(args) => demo::run(args),
         Command::Map(args) => map_cmd::run(args),
         Command::Cellsize(args) => cellsize::run(args),
+        Command::Paper(args) => paper::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

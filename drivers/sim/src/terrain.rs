@@ -120,7 +120,7 @@ const ROOT_MAX_W_M: f32 = 0.08;
 // ever meets the trunk of its own cell. None within TREE_PATH_HALF_WIDTH_M of y = 0:
 // the vehicle drives a path between the trees (it would otherwise drive into one).
 // Trunks are taller than any mount, so every ray that reaches one meets its side.
-const TREE_CELL_M: f32 = 0.6;
+const TREE_CELL_M: f32 = 0.55;
 const TREE_PROBABILITY: f32 = 0.7;
 const TRUNK_MIN_R_M: f32 = 0.04;
 const TRUNK_MAX_R_M: f32 = 0.12;
@@ -251,8 +251,8 @@ impl Terrain {
                 floor + n.roots(self, x_m, y_m)
             }
             TerrainKind::Trees => {
-                let floor =
-                    0.010 * n.noise(s, 14, x_m, y_m, 0.3) + 0.004 * n.noise(s, 15, x_m, y_m, 0.04);
+                let floor = TREE_SWELL_M * n.noise(s, 14, x_m, y_m, TREE_SWELL_SCALE_M)
+                    + TREE_LITTER_M * n.noise(s, 15, x_m, y_m, 0.04);
                 floor + trunk_height_m(s, x_m, y_m)
             }
             TerrainKind::SigmoidStep | TerrainKind::Ramp => {
@@ -463,7 +463,9 @@ impl Terrain {
                 floor + self.roots_upper_bound_m(cache, xs, ys)
             }
             TerrainKind::Trees => {
-                0.010 * m(14, 0.3) + 0.004 * m(15, 0.04) + trunks_upper_bound_m(s, xs, ys)
+                TREE_SWELL_M * m(14, TREE_SWELL_SCALE_M)
+                    + TREE_LITTER_M * m(15, 0.04)
+                    + trunks_upper_bound_m(s, xs, ys)
             }
             // Both profiles rise monotonically with x.
             TerrainKind::SigmoidStep | TerrainKind::Ramp => {
@@ -590,8 +592,13 @@ impl Default for CellRoots {
     }
 }
 
-/// |floor| ≤ 0.010 + 0.004 m on the trees terrain.
-const TREE_FLOOR_BOUND_M: f32 = 0.014;
+// The park's ground: a swell of ±4 cm over ~1 m (uneven ground, what a 1 m cell
+// pools) under ±0.4 cm of leaf litter (what a 5 cm cell sees).
+const TREE_SWELL_M: f32 = 0.04;
+const TREE_SWELL_SCALE_M: f32 = 1.2;
+const TREE_LITTER_M: f32 = 0.004;
+/// |floor| ≤ TREE_SWELL_M + TREE_LITTER_M on the trees terrain.
+const TREE_FLOOR_BOUND_M: f32 = TREE_SWELL_M + TREE_LITTER_M;
 
 /// A trunk: centre and radius (m).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -936,7 +943,7 @@ mod tests {
     fn trees_stand_beside_the_path_as_tall_trunks() {
         let t = Terrain::new(TerrainKind::Trees, 3);
         let trunks = t.trunks_in((0.0, 20.0), (-3.0, 3.0));
-        // ~0.7 per 0.36 m² lattice cell off the path: hundreds over 20 m × 5.3 m.
+        // ~0.7 per 0.3 m² lattice cell off the path: hundreds over 20 m × 5.3 m.
         assert!(
             trunks.len() > 150 && trunks.len() < 300,
             "{} trunks",
