@@ -23,8 +23,11 @@ pub enum Format {
     Pcd,
     /// Stanford PLY, ascii or binary (either endianness).
     Ply,
-    /// Plain text, one point per line: x y z [more columns], separated by spaces,
-    /// tabs, commas or semicolons; an optional header line names the columns.
+    /// Plain text, one point per line: x y z [more columns], separated by tabs,
+    /// semicolons, commas or runs of spaces (decided once per file, from its first
+    /// line); with tabs or semicolons a `,` in a number is the decimal mark. An
+    /// optional header line names the columns; LF, CR LF or CR end lines; a UTF-8
+    /// byte-order mark is skipped.
     Xyz,
 }
 
