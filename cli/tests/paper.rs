@@ -9,10 +9,9 @@ use serde_json::Value;
 use std::process::Command;
 
 /// The results the simulated camera does not reproduce (docs/paper.md explains why).
-const KNOWN_DIFFERENCES: [&str; 3] = [
+const KNOWN_DIFFERENCES: [&str; 2] = [
     "effective range, 0.5 m cells (trees)",
     "trees at 1.0 m cells",
-    "grass",
 ];
 
 fn f(v: &Value, key: &str) -> f64 {

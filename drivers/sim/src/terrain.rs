@@ -20,7 +20,8 @@ pub enum TerrainKind {
     Pavement,
     /// Packed gravel: stones of 1–3 cm.
     Gravel,
-    /// Lawn: the camera sees the blade tops (6–10 cm above the soil) and, between blades,
+    /// Lawn: the camera sees the blade tops (8 ± 5.5 cm above the soil, 12 cm more in
+    /// patches of taller grass) and, between blades,
     /// a random depth into the canopy; so grass reads rougher than the soil beneath it.
     Grass,
     /// Forest floor crossed by tree roots 8–24 cm high.
@@ -102,6 +103,21 @@ impl FromStr for TerrainKind {
 const CANOPY_MEAN_M: f32 = 0.08;
 const CANOPY_VAR1_M: f32 = 0.035;
 const CANOPY_VAR2_M: f32 = 0.020;
+// Tufts: patches of taller grass (TUFT_M higher) where a smooth noise at TUFT_SCALE_M
+// exceeds TUFT_THRESHOLD (about a fifth of the lawn), rising over TUFT_EDGE of its
+// range: the edges of a patch are where the paper saw RI ≈ 0.5 ("in places").
+const TUFT_M: f32 = 0.12;
+const TUFT_SCALE_M: f32 = 0.5;
+const TUFT_THRESHOLD: f32 = 0.3;
+const TUFT_EDGE: f32 = 0.25;
+
+/// How much of a tuft stands at a point, from its noise value: 0 off the patch, 1 well
+/// inside, smooth and non-decreasing in between (so a bound of the noise bounds it).
+fn tuft_share(noise: f32) -> f32 {
+    let t = ((noise - TUFT_THRESHOLD) / TUFT_EDGE).clamp(0.0, 1.0);
+    t * t * (3.0 - 2.0 * t)
+}
+
 /// Mean path length a ray travels into the canopy before it meets a blade.
 const CANOPY_PENETRATION_M: f32 = 0.04;
 
@@ -285,6 +301,7 @@ impl Terrain {
                 CANOPY_MEAN_M
                     + CANOPY_VAR1_M * n.noise(self.seed, 12, x_m, y_m, 0.04)
                     + CANOPY_VAR2_M * n.noise(self.seed, 13, x_m, y_m, 0.012)
+                    + TUFT_M * tuft_share(n.noise(self.seed, 16, x_m, y_m, TUFT_SCALE_M))
             }
             _ => 0.0,
         }
@@ -312,7 +329,7 @@ impl Terrain {
             TerrainKind::Gravel => (-0.021, 0.021),
             TerrainKind::Grass => {
                 let soil = 0.011;
-                let canopy_max = CANOPY_MEAN_M + CANOPY_VAR1_M + CANOPY_VAR2_M;
+                let canopy_max = CANOPY_MEAN_M + CANOPY_VAR1_M + CANOPY_VAR2_M + TUFT_M;
                 (-soil, soil + canopy_max)
             }
             TerrainKind::Roots => (-0.035, 0.035 + ROOT_MAX_H_M),
@@ -457,6 +474,7 @@ impl Terrain {
                     + CANOPY_MEAN_M
                     + CANOPY_VAR1_M * m(12, 0.04)
                     + CANOPY_VAR2_M * m(13, 0.012)
+                    + TUFT_M * tuft_share(m(16, TUFT_SCALE_M))
             }
             TerrainKind::Roots => {
                 let floor = 0.030 * m(8, 0.4) + 0.005 * m(9, 0.03);
@@ -728,7 +746,7 @@ impl Sampler for SurfaceCache {
 pub struct SurfaceCache {
     owner: Option<(TerrainKind, u64)>,
     /// One per noise layer, indexed by the layer's salt.
-    cells: [NoiseCell; 16],
+    cells: [NoiseCell; 17],
     cell_roots: [CellRoots; 4],
     last_cell_roots: usize,
     root_grid: RootGrid,
@@ -739,7 +757,7 @@ impl Default for SurfaceCache {
     fn default() -> Self {
         Self {
             owner: None,
-            cells: [NoiseCell::default(); 16],
+            cells: [NoiseCell::default(); 17],
             cell_roots: [CellRoots::default(); 4],
             last_cell_roots: 0,
             root_grid: RootGrid::new(),
