@@ -196,6 +196,34 @@ test("another terrain and a slider change redraw the map", async () => {
   assert.match(await text("#timing"), /binned .* in [\d.]+ ms/);
 });
 
+test("the camera mount: the paper preset drives, a folding mount is refused with the reason", async () => {
+  await page.selectOption("#terrain", "trees");
+  await page.selectOption("#mount", "paper");
+  await page.fill("#frames", "4");
+  const n = await rendersNow();
+  await page.click("#simulate");
+  await waitRender(n);
+  assert.match(await text("#source"), /simulated trees \(seed 1\): 4 frames/);
+  // The preset reached the simulator: the camera sits 0.3 m up (row-major z = [11]).
+  const z = await page.evaluate(() => window.riDemo.source.extrinsics[11]);
+  assert.ok(Math.abs(z - 0.3) < 1e-6, `camera height ${z}`);
+  // 15° down from 0.3 m: the top row meets the ground beyond the 5 m range. Refused,
+  // with the reason on the page, and the last map stays.
+  await page.fill("#pitch-deg", "15");
+  await page.click("#simulate");
+  await page.waitForFunction(() => document.body.dataset.status === "error", null, { timeout: 30_000 });
+  const err = await text("#error");
+  assert.match(err, /fold back/);
+  assert.match(err, /at least 20\.7° down/);
+  assert.match(await text("#source"), /simulated trees/);
+  // That error was expected: take it off the console log the last test checks.
+  for (let i = consoleErrors.length - 1; i >= 0; i--) {
+    if (/fold back/.test(consoleErrors[i])) consoleErrors.splice(i, 1);
+  }
+  await page.fill("#pitch-deg", "");
+  await page.selectOption("#mount", "default");
+});
+
 test("a PLY file: heatmap, hover values and legend match an independent reference", async () => {
   // Back to the paper setting first.
   let n = await rendersNow();
