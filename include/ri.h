@@ -49,12 +49,13 @@ enum ri_status
      */
     RI_STATUS_INVALID_GRID = 2,
     /**
-     * `cell_size_m` is not finite and > 0, or differs from the grid's own cell size
+     * `cell_size_m` is outside [0.001, 10000] metres (or NaN), or differs from the grid's own cell size
      * in `ri_grid_set_config` (changing it would need re-binning).
      */
     RI_STATUS_CELL_SIZE = 3,
     /**
-     * `clearance_m` is not finite and > 0.
+     * `clearance_m` is outside [0.001, 1000] metres (or NaN): the range keeps every
+     * valid RI = sigma / h finite.
      */
     RI_STATUS_CLEARANCE = 4,
     /**

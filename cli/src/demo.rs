@@ -61,13 +61,29 @@ struct Run {
 /// spans ±1.8 m at its 4.5 m filter range.
 const HALF_WIDTH_M: f64 = 2.2;
 
+/// The demo map's columns and rows for a drive `length_m` long, held to `ri map`'s
+/// cell limit: `--cell 0.0001` once asked for a 36 GB grid and aborted.
+fn demo_grid_shape(length_m: f64, cell_m: f64) -> Result<(u32, u32), CliError> {
+    let cols = (length_m / cell_m).ceil();
+    let rows = (2.0 * HALF_WIDTH_M / cell_m).ceil();
+    let limit = crate::gridding::MAX_CELLS;
+    // Written so a NaN product (it cannot be, with validated sizes) is refused too.
+    let fits = cols * rows <= limit as f64;
+    if !fits {
+        return Err(CliError::Usage(format!(
+            "--cell {cell_m} m would need {cols} × {rows} cells for a {length_m:.1} m drive, \
+             more than the limit of {limit}; use a larger --cell or a shorter --duration"
+        )));
+    }
+    Ok((cols as u32, rows as u32))
+}
+
 /// Builds the world-fixed map of one drive, timing only the RI work.
 fn map_drive(drive: &Drive, config: Config) -> Result<(MapLayers, Duration, u64), CliError> {
     let cell = f64::from(config.cell_size_m);
     // Up to where the camera still sees past the last vehicle position.
     let length_m = drive.speed_mps * drive.drive_s + drive.max_range_m;
-    let cols = (length_m / cell).ceil() as u32;
-    let rows = (2.0 * HALF_WIDTH_M / cell).ceil() as u32;
+    let (cols, rows) = demo_grid_shape(length_m, cell)?;
     let mut cells = vec![Welford::EMPTY; cols as usize * rows as usize];
     let origin = [0.0, -(f64::from(rows) * cell / 2.0) as f32];
     let mut grid = GridView::with_storage(&mut cells[..], cols, rows, config, origin)

@@ -433,6 +433,42 @@ fn demo_means(stdout: &str) -> HashMap<String, f64> {
         .collect()
 }
 
+/// Issue #12: `ri demo --cell 0.0001` aborted on a 36 GB allocation. Cells below the
+/// configuration's 1 mm are refused, and 1 mm cells on a drive that would need more
+/// than `ri map`'s 25 M cells are refused with the numbers; no map is written.
+#[test]
+fn demo_cells_too_small_are_refused_with_the_limit() {
+    let dir = tmp();
+    let out_dir = dir.path().join("demo-out");
+    let cases: [(&str, &str); 2] = [
+        (
+            "0.0001",
+            "cell_size_m must be a number of metres in [0.001, 10000]",
+        ),
+        ("0.001", "more than the limit of 25000000"),
+    ];
+    for (cell, want) in cases {
+        let out = ri(&[
+            "demo",
+            "--out",
+            s(&out_dir),
+            "--duration",
+            "1",
+            "--terrains",
+            "pavement",
+            "--cell",
+            cell,
+        ]);
+        let err = text(&out.stderr);
+        assert!(!out.status.success(), "--cell {cell} must fail");
+        assert!(err.contains(want), "--cell {cell}: {err}");
+        assert!(
+            !out_dir.join("pavement.png").exists(),
+            "--cell {cell} wrote a map"
+        );
+    }
+}
+
 #[test]
 fn demo_writes_maps_and_orders_terrains() {
     let dir = tmp();

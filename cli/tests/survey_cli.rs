@@ -210,7 +210,18 @@ fn options_and_files_that_make_no_sense_say_why_and_write_nothing() {
             "named by two outputs",
         ),
         (vec!["--csv", s(&input)], "is the input file"),
-        (vec!["--cell", "0.0001"], "cells of 0.0001 m"),
+        (
+            vec!["--cell", "0.0001"],
+            "cell_size_m must be a number of metres in [0.001, 10000]",
+        ),
+        (
+            vec!["--clearance", "1e-38"],
+            "clearance_m must be a number of metres in [0.001, 1000]",
+        ),
+        (
+            vec!["--cell", "0.001", "--bounds", "-10,-10,10,10"],
+            "cells of 0.001 m",
+        ),
         (vec!["--z-range", "5,1"], "MIN <= MAX"),
     ];
     for (extra, want) in cases {

@@ -27,13 +27,31 @@ impl Config {
     /// Default minimum number of points per valid cell.
     pub const DEFAULT_MIN_POINTS: u32 = 30;
 
-    /// Checks every field: cell size and clearance finite and > 0, `min_points` ≥ 2
-    /// (a sample standard deviation needs two points).
+    /// Smallest accepted cell edge (metres): 1 mm, below any range sensor's resolution.
+    pub const MIN_CELL_SIZE_M: f32 = 0.001;
+    /// Largest accepted cell edge (metres): 10 km, far beyond any roughness map.
+    pub const MAX_CELL_SIZE_M: f32 = 10_000.0;
+    /// Smallest accepted ground clearance (metres): 1 mm.
+    pub const MIN_CLEARANCE_M: f32 = 0.001;
+    /// Largest accepted ground clearance (metres): 1 km.
+    pub const MAX_CLEARANCE_M: f32 = 1_000.0;
+
+    /// Checks every field: cell size in [[`Self::MIN_CELL_SIZE_M`],
+    /// [`Self::MAX_CELL_SIZE_M`]] (1 mm to 10 km), clearance in
+    /// [[`Self::MIN_CLEARANCE_M`], [`Self::MAX_CLEARANCE_M`]] (1 mm to 1 km), `min_points`
+    /// ≥ 2 (a sample standard deviation needs two points).
+    ///
+    /// The ranges are bounds of sanity, not of physics: they hold every real vehicle and
+    /// map, and they keep RI = σ / h finite. With a clearance of 1e-38 m two points 10 m
+    /// apart gave an RI of +inf, which every front end passed on as a "valid" cell.
     pub const fn validate(&self) -> Result<(), ConfigError> {
-        if !(self.cell_size_m.is_finite() && self.cell_size_m > 0.0) {
+        // Written as "inside the range" so NaN fails every comparison and is refused.
+        if !(self.cell_size_m >= Self::MIN_CELL_SIZE_M && self.cell_size_m <= Self::MAX_CELL_SIZE_M)
+        {
             return Err(ConfigError::CellSize);
         }
-        if !(self.clearance_m.is_finite() && self.clearance_m > 0.0) {
+        if !(self.clearance_m >= Self::MIN_CLEARANCE_M && self.clearance_m <= Self::MAX_CLEARANCE_M)
+        {
             return Err(ConfigError::Clearance);
         }
         if self.min_points < 2 {
@@ -52,9 +70,9 @@ impl Default for Config {
 /// Why a [`Config`] or a grid's shape was refused.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ConfigError {
-    /// `cell_size_m` is not finite or not > 0.
+    /// `cell_size_m` is outside [0.001, 10000] m (or NaN).
     CellSize,
-    /// `clearance_m` is not finite or not > 0.
+    /// `clearance_m` is outside [0.001, 1000] m (or NaN).
     Clearance,
     /// `min_points` is below 2.
     MinPoints,
@@ -70,8 +88,8 @@ impl ConfigError {
     /// A message a person can act on, naming the field and its allowed range.
     pub const fn message(&self) -> &'static str {
         match self {
-            ConfigError::CellSize => "cell_size_m must be finite and > 0 (metres)",
-            ConfigError::Clearance => "clearance_m must be finite and > 0 (metres)",
+            ConfigError::CellSize => "cell_size_m must be a number of metres in [0.001, 10000]",
+            ConfigError::Clearance => "clearance_m must be a number of metres in [0.001, 1000]",
             ConfigError::MinPoints => "min_points must be >= 2",
             ConfigError::Dimensions => "cols and rows must be >= 1 and cols * rows must fit u32",
             ConfigError::Origin => "origin_m must be finite and the grid extent must fit f32",

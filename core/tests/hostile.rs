@@ -158,6 +158,50 @@ fn every_invalid_config_field_is_refused() {
             },
             ConfigError::Clearance,
         ),
+        // Issue #12 finding 8: any positive clearance used to be accepted, and 1e-38
+        // turned two points 10 m apart into RI = +inf.
+        (
+            Config {
+                clearance_m: 1e-38,
+                ..ok
+            },
+            ConfigError::Clearance,
+        ),
+        (
+            Config {
+                clearance_m: 0.000_999,
+                ..ok
+            },
+            ConfigError::Clearance,
+        ),
+        (
+            Config {
+                clearance_m: 1000.001,
+                ..ok
+            },
+            ConfigError::Clearance,
+        ),
+        (
+            Config {
+                cell_size_m: 1e-30,
+                ..ok
+            },
+            ConfigError::CellSize,
+        ),
+        (
+            Config {
+                cell_size_m: 0.000_999,
+                ..ok
+            },
+            ConfigError::CellSize,
+        ),
+        (
+            Config {
+                cell_size_m: 10_000.01,
+                ..ok
+            },
+            ConfigError::CellSize,
+        ),
         (
             Config {
                 min_points: 0,
@@ -202,6 +246,47 @@ fn every_invalid_config_field_is_refused() {
         Some(ConfigError::Dimensions)
     );
     assert!(GridView::with_storage(&mut cells[..], 4, 3, ok, [0.0; 2]).is_ok());
+}
+
+/// The documented ranges' ends are accepted, and at the worst end (1 mm clearance,
+/// elevations at the ±10 km limit) a valid RI is still finite: σ / h against an f64
+/// two-pass reference.
+#[test]
+fn the_config_ranges_ends_are_accepted_and_keep_ri_finite() {
+    for (cell_size_m, clearance_m) in [(0.001, 0.001), (10_000.0, 1000.0), (0.001, 1000.0)] {
+        let c = Config {
+            cell_size_m,
+            clearance_m,
+            min_points: 2,
+        };
+        assert_eq!(c.validate(), Ok(()), "{c:?}");
+    }
+    let c = Config {
+        cell_size_m: 1.0,
+        clearance_m: Config::MIN_CLEARANCE_M,
+        min_points: 2,
+    };
+    let mut g = RiGrid::<1, 1>::new(c, [0.0, 0.0]).unwrap();
+    let z = [ri_core::ELEVATION_LIMIT_M, -ri_core::ELEVATION_LIMIT_M];
+    let stats = g.ingest_points(z.map(|z| [0.5, 0.5, z]));
+    assert_eq!(stats.accepted, 2);
+    let mean = 0.0f64;
+    let var = z
+        .iter()
+        .map(|&z| (f64::from(z) - mean).powi(2))
+        .sum::<f64>()
+        / 1.0;
+    let want = var.sqrt() / f64::from(Config::MIN_CLEARANCE_M);
+    match g.cell(0, 0) {
+        Some(CellState::Valid { ri, .. }) => {
+            assert!(ri.is_finite());
+            assert!(
+                (f64::from(ri) - want).abs() <= 1e-4 * want,
+                "{ri} vs {want}"
+            );
+        }
+        other => panic!("expected a valid cell, got {other:?}"),
+    }
 }
 
 #[test]

@@ -79,10 +79,11 @@ pub enum ri_status {
     /// The grid handle does not point to a live grid (never initialised, freed, or
     /// misaligned).
     InvalidGrid = 2,
-    /// `cell_size_m` is not finite and > 0, or differs from the grid's own cell size
+    /// `cell_size_m` is outside [0.001, 10000] metres (or NaN), or differs from the grid's own cell size
     /// in `ri_grid_set_config` (changing it would need re-binning).
     CellSize = 3,
-    /// `clearance_m` is not finite and > 0.
+    /// `clearance_m` is outside [0.001, 1000] metres (or NaN): the range keeps every
+    /// valid RI = sigma / h finite.
     Clearance = 4,
     /// `min_points` is below 2 (a standard deviation needs two points).
     MinPoints = 5,
@@ -497,8 +498,8 @@ pub unsafe extern "C" fn ri_status_str(status: u32) -> *const c_char {
         0 => c"ok",
         1 => c"a required pointer argument was NULL",
         2 => c"the grid handle does not point to a live grid",
-        3 => c"cell_size_m must be finite and > 0 (metres) and cannot change on a live grid",
-        4 => c"clearance_m must be finite and > 0 (metres)",
+        3 => c"cell_size_m must be a number of metres in [0.001, 10000] and cannot change on a live grid",
+        4 => c"clearance_m must be a number of metres in [0.001, 1000]",
         5 => c"min_points must be >= 2",
         6 => c"cols and rows must be >= 1, cols * rows must fit uint32_t, and grids must match in shape",
         7 => c"the grid origin must be finite and the grid extent must fit float",

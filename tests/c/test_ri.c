@@ -366,6 +366,20 @@ static void test_config(void)
     CHECK_STATUS(ri_config_validate(&bad), RI_STATUS_CLEARANCE);
     bad.clearance_m = NAN;
     CHECK_STATUS(ri_config_validate(&bad), RI_STATUS_CLEARANCE);
+    /* The documented ranges (issue #12: 1e-38 m once made RI = +inf). */
+    bad.clearance_m = 1e-38f;
+    CHECK_STATUS(ri_config_validate(&bad), RI_STATUS_CLEARANCE);
+    bad.clearance_m = 1000.5f;
+    CHECK_STATUS(ri_config_validate(&bad), RI_STATUS_CLEARANCE);
+    bad.clearance_m = 0.001f;
+    CHECK_STATUS(ri_config_validate(&bad), RI_STATUS_OK);
+    bad = c;
+    bad.cell_size_m = 1e-30f;
+    CHECK_STATUS(ri_config_validate(&bad), RI_STATUS_CELL_SIZE);
+    bad.cell_size_m = 20000.0f;
+    CHECK_STATUS(ri_config_validate(&bad), RI_STATUS_CELL_SIZE);
+    bad.cell_size_m = 10000.0f;
+    CHECK_STATUS(ri_config_validate(&bad), RI_STATUS_OK);
     bad = c;
     bad.min_points = 1;
     CHECK_STATUS(ri_config_validate(&bad), RI_STATUS_MIN_POINTS);

@@ -95,8 +95,10 @@ fn number(name: &str, rule: &str, raw: &Raw, default: f32) -> Result<f32, String
     }
 }
 
-const CELL_SIZE_RULE: &str = "a finite number > 0 (metres)";
-const CLEARANCE_RULE: &str = "a finite number > 0 (metres: the vehicle's ground clearance h)";
+// The ranges are ri-core's (`Config::validate`), quoted so the message names them.
+const CELL_SIZE_RULE: &str = "a number of metres in [0.001, 10000]";
+const CLEARANCE_RULE: &str =
+    "a number of metres in [0.001, 1000] (the vehicle's ground clearance h)";
 const ORIGIN_RULE: &str =
     "[x, y], two finite numbers (metres: the map position of the corner of cell (0, 0))";
 
@@ -256,28 +258,35 @@ mod tests {
                     cell_size: Raw::Number(-0.2),
                     ..opts(3.0, 3.0)
                 },
-                "cellSize must be a finite number > 0 (metres) (got -0.2)",
+                "cellSize must be a number of metres in [0.001, 10000] (got -0.2)",
             ),
             (
                 RawOptions {
                     cell_size: Raw::Other("a string".into()),
                     ..opts(3.0, 3.0)
                 },
-                "cellSize must be a finite number > 0 (metres) (got a string)",
+                "cellSize must be a number of metres in [0.001, 10000] (got a string)",
             ),
             (
                 RawOptions {
                     clearance: Raw::Number(0.0),
                     ..opts(3.0, 3.0)
                 },
-                "clearance must be a finite number > 0",
+                "clearance must be a number of metres in [0.001, 1000]",
             ),
             (
                 RawOptions {
                     clearance: Raw::Number(1e300),
                     ..opts(3.0, 3.0)
                 },
-                "clearance must be a finite number > 0",
+                "clearance must be a number of metres in [0.001, 1000]",
+            ),
+            (
+                RawOptions {
+                    clearance: Raw::Number(1e-38),
+                    ..opts(3.0, 3.0)
+                },
+                "clearance must be a number of metres in [0.001, 1000]",
             ),
             (
                 RawOptions {

@@ -24,17 +24,19 @@ test("invalid options throw an Error naming the field and its range", () => {
     [{ ...base, rows: "3" }, /^rows must be an integer in \[1, 16384\] \(got the string "3"\)/],
     [{ ...base, rows: -1 }, /^rows must be an integer/],
     [{ cols: 16384, rows: 16384 }, /^cols × rows must be at most 4194304 cells/],
-    [{ ...base, cellSize: 0 }, /^cellSize must be a finite number > 0 \(metres\) \(got 0\)/],
-    [{ ...base, cellSize: NaN }, /^cellSize must be a finite number > 0/],
-    [{ ...base, cellSize: Infinity }, /^cellSize must be a finite number > 0/],
-    [{ ...base, clearance: -0.09 }, /^clearance must be a finite number > 0 \(metres: the vehicle's ground clearance h\) \(got -0\.09\)/],
-    [{ ...base, clearance: true }, /^clearance must be a finite number > 0/],
+    [{ ...base, cellSize: 0 }, /^cellSize must be a number of metres in \[0\.001, 10000\] \(got 0\)/],
+    [{ ...base, cellSize: NaN }, /^cellSize must be a number of metres in \[0\.001, 10000\]/],
+    [{ ...base, cellSize: Infinity }, /^cellSize must be a number of metres in \[0\.001, 10000\]/],
+    [{ ...base, cellSize: 1e38 }, /^cellSize must be a number of metres in \[0\.001, 10000\]/],
+    [{ ...base, clearance: -0.09 }, /^clearance must be a number of metres in \[0\.001, 1000\] \(the vehicle's ground clearance h\) \(got -0\.09\)/],
+    [{ ...base, clearance: 1e-38 }, /^clearance must be a number of metres in \[0\.001, 1000\]/],
+    [{ ...base, clearance: true }, /^clearance must be a number of metres in \[0\.001, 1000\]/],
     [{ ...base, minPoints: 1 }, /^minPoints must be an integer in \[2, 4294967295\] \(got 1\)/],
     [{ ...base, minPoints: 30.5 }, /^minPoints must be an integer in \[2, 4294967295\]/],
     [{ ...base, origin: [0] }, /^origin must be \[x, y\], two finite numbers .* \(got an array of 1\)/],
     [{ ...base, origin: [0, NaN] }, /^origin must be \[x, y\], two finite numbers/],
     [{ ...base, origin: { x: 0, y: 0 } }, /^origin must be \[x, y\]/],
-    [{ ...base, origin: [3e38, 0], cellSize: 1e38 }, /^origin must be \[x, y\].*far edge/],
+    [{ ...base, origin: [1e39, 0] }, /^origin must be \[x, y\].*far edge/],
     [{ ...base, cellsize: 0.1 }, /^unknown option "cellsize" \(known: cols, rows, cellSize, clearance, minPoints, origin\)/],
   ];
   for (const [options, pattern] of cases) {
@@ -56,7 +58,7 @@ test("typed-array origin is accepted", () => {
 
 test("setters, frames, ingest and read-outs refuse bad input with a reason", () => {
   const g = new RoughnessGrid(base);
-  throwsError(() => g.setClearance(0), /^clearance must be a finite number > 0 .*\(got 0\)/);
+  throwsError(() => g.setClearance(0), /^clearance must be a number of metres in \[0\.001, 1000\] .*\(got 0\)/);
   throwsError(() => g.setMinPoints(1), /^minPoints must be an integer in \[2, 4294967295\] \(got 1\)/);
   throwsError(() => g.setPose(NaN, 0, 0, 0, 0, 0), /^setPose: transform entries must all be finite/);
   throwsError(() => g.setExtrinsics(0, 0, 0, Infinity, 0, 0), /^setExtrinsics: transform entries must all be finite/);

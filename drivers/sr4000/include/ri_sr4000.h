@@ -90,7 +90,7 @@ typedef struct ri_sr4000_config {
     /* Reconnect policy. */
     unsigned reconnect_after_failures;  /**< consecutive failed acquires before a reconnect; default 3 (>= 1) */
     unsigned max_reconnect_attempts;    /**< reopen attempts per call before RI_SR4000_ERR_DISCONNECTED; default 5 (>= 1) */
-    unsigned backoff_initial_ms;        /**< wait before the first reopen; doubles per attempt; default 50 */
+    unsigned backoff_initial_ms;        /**< wait before the first reopen; doubles per attempt; default 50 (>= 1: 0 never grows and is refused) */
     unsigned backoff_max_ms;            /**< cap on one wait; default 2000 */
     ri_sr4000_sleep_fn sleep;           /**< NULL: the platform's sleep (POSIX nanosleep; none elsewhere) */
     void *sleep_user;                   /**< passed to sleep */

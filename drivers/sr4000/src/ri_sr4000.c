@@ -115,6 +115,9 @@ ri_sr4000_status ri_sr4000_config_check(const ri_sr4000_config *c, const char **
         bad = "roll_rad / pitch_rad / yaw_rad (finite, within +-2 pi)";
     else if (c->reconnect_after_failures < 1) bad = "reconnect_after_failures (>= 1)";
     else if (c->max_reconnect_attempts < 1) bad = "max_reconnect_attempts (>= 1)";
+    /* A zero first wait doubles to zero forever: every reopen would hit a dead link at
+     * once. Refused rather than silently raised, so the caller's number is never changed. */
+    else if (c->backoff_initial_ms < 1) bad = "backoff_initial_ms (>= 1: a zero wait never grows)";
     else if (c->backoff_initial_ms > c->backoff_max_ms) bad = "backoff_initial_ms (<= backoff_max_ms)";
     if (bad != NULL) {
         if (out_field != NULL) *out_field = bad;

@@ -40,8 +40,9 @@ fn c_driver_and_rust_filter_agree_and_faults_count() {
     let spec = CString::new("disconnect=1 refuse=100").unwrap();
     assert_eq!(unsafe { mesasr::RiSim_Configure(spec.as_ptr()) }, 0);
     let c = Config {
-        backoff_initial_ms: 0,
-        backoff_max_ms: 0,
+        // The smallest waits the driver accepts (0 never grows and is refused).
+        backoff_initial_ms: 1,
+        backoff_max_ms: 2,
         reconnect_after_failures: 1,
         max_reconnect_attempts: 2,
         ..Config::default()

@@ -104,6 +104,16 @@ static void test_config_and_arguments(void) {
     c = ri_sr4000_config_default();
     c.reconnect_after_failures = 0;
     CHECK(ri_sr4000_config_check(&c, NULL) == RI_SR4000_ERR_INVALID_CONFIG);
+    /* Issue #12: a zero first backoff doubled to zero, so reopens never waited. */
+    c = ri_sr4000_config_default();
+    c.backoff_initial_ms = 0;
+    CHECK(ri_sr4000_config_check(&c, &field) == RI_SR4000_ERR_INVALID_CONFIG);
+    CHECK(strncmp(field, "backoff_initial_ms (>= 1", 24) == 0);
+    c.backoff_max_ms = 0;
+    CHECK(ri_sr4000_create(&c, &dev) == RI_SR4000_ERR_INVALID_CONFIG && dev == NULL);
+    c.backoff_initial_ms = 1;
+    c.backoff_max_ms = 1;
+    CHECK(ri_sr4000_config_check(&c, NULL) == RI_SR4000_OK);
 
     /* NULLs are errors, never crashes. */
     c = ri_sr4000_config_default();
