@@ -173,7 +173,8 @@ mod tests {
         // LAS: x = X · 0.01 + offset; 0.2 m cells are 20 record units.
         let l = Lattice::new(0.2).unwrap();
         let offset = 273_000.0;
-        for raw in -50_000_i64..50_000 {
+        let span = if cfg!(miri) { 500 } else { 50_000 };
+        for raw in -span..span {
             let x = raw as f64 * 0.01 + offset;
             let exact = (raw + 27_300_000).div_euclid(20);
             assert_eq!(l.index_of(x), Some(exact), "raw = {raw}");
@@ -206,7 +207,9 @@ mod tests {
             (15, 2),
             (3, 2),
         ];
-        for _ in 0..200_000 {
+        // Miri interprets every instruction: a few hundred cases there, all natively.
+        let cases = if cfg!(miri) { 300 } else { 200_000 };
+        for _ in 0..cases {
             let (c, e) = sizes[(next() % 12) as usize];
             let d = (next() % 4) as u32;
             let scale = 10_i128.pow(d);

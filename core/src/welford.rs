@@ -349,23 +349,25 @@ mod tests {
 
     #[test]
     fn welford64_keeps_micrometres_at_utm_elevations() {
-        // 10^6 elevations near 5 274 357 m with a 2 mm spread: f64 two-pass reference.
+        // Up to 10^6 elevations near 5 274 357 m with a 2 mm spread: f64 two-pass reference.
         let xs: [f64; 4] = [0.002, -0.002, 0.001, -0.001];
         let mut w = Welford64::EMPTY;
         let base = 5_274_357.123;
         // Reference: two passes over v − base, which is exact (Sterbenz), so its sums
         // do not lose the millimetres to the 5e6 offset as a plain sum of v would.
+        // Miri interprets every instruction: 10^4 samples there, 10^6 natively.
+        let n: usize = if cfg!(miri) { 10_000 } else { 1_000_000 };
         let mut d = [0.0_f64; 4];
         let mut sum_d = 0.0;
-        for i in 0..1_000_000 {
+        for i in 0..n {
             let v = base + xs[i % 4];
             d[i % 4] = v - base;
             sum_d += v - base;
             assert!(w.push(v));
         }
-        let mean_d = sum_d / 1e6;
-        let ss: f64 = (0..1_000_000).map(|i| (d[i % 4] - mean_d).powi(2)).sum();
-        let reference = (ss / 999_999.0).sqrt();
+        let mean_d = sum_d / n as f64;
+        let ss: f64 = (0..n).map(|i| (d[i % 4] - mean_d).powi(2)).sum();
+        let reference = (ss / (n - 1) as f64).sqrt();
         let mean = base + mean_d;
         let got = w.std().unwrap();
         assert!(
