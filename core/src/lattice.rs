@@ -173,7 +173,7 @@ mod tests {
         // LAS: x = X · 0.01 + offset; 0.2 m cells are 20 record units.
         let l = Lattice::new(0.2).unwrap();
         let offset = 273_000.0;
-        let span = if cfg!(miri) { 500 } else { 50_000 };
+        let span: i64 = if cfg!(miri) { 500 } else { 50_000 };
         for raw in -span..span {
             let x = raw as f64 * 0.01 + offset;
             let exact = (raw + 27_300_000).div_euclid(20);
