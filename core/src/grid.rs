@@ -2,7 +2,7 @@
 
 use core::fmt;
 
-use glam::{Affine3A, Vec3A};
+use glam::Affine3A;
 
 use crate::cell::CellState;
 use crate::config::{Config, ConfigError};
@@ -266,40 +266,56 @@ impl<S: CellStorage> Grid<S> {
     ///
     /// Each point is transformed by `pose ∘ extrinsics`; non-finite points, points
     /// outside the grid or beyond [`ELEVATION_LIMIT_M`] are counted and skipped.
+    ///
+    /// Points go through in blocks of [`INGEST_BLOCK`]: the transform and the choice of
+    /// cell run over a whole block in straight-line code the compiler vectorises, then
+    /// the block's accepted points go to [`Accumulator::push_block`] in input order.
     pub fn ingest_points<I>(&mut self, points_sensor_m: I) -> IngestStats
     where
         I: IntoIterator<Item = [f32; 3]>,
     {
+        let mut points = points_sensor_m.into_iter();
+        self.ingest_blocks(|block| block.fill(&mut points))
+    }
+
+    /// The ingest loop over blocks that `fill` provides (it returns how many points
+    /// it wrote; fewer than a block means it is the last).
+    fn ingest_blocks(&mut self, mut fill: impl FnMut(&mut Block) -> usize) -> IngestStats {
         let mut stats = IngestStats::default();
-        let transform = self.sensor_to_map;
-        for [x, y, z] in points_sensor_m {
-            stats.points_in += 1;
-            if !(x.is_finite() && y.is_finite() && z.is_finite()) {
-                stats.non_finite += 1;
-                continue;
+        let binner = Binner::new(&self.sensor_to_map, &self.geometry, self.ring);
+        let mut input = Block::EMPTY;
+        let mut binned = Binned::EMPTY;
+        loop {
+            let n = fill(&mut input);
+            if n == 0 {
+                break;
             }
-            let p = transform.transform_point3a(Vec3A::new(x, y, z));
-            // A finite but huge input can overflow in the transform; its x, y are then
-            // outside the grid, and a huge z is beyond the elevation limit.
-            if p.z.is_nan() || p.z.abs() > ELEVATION_LIMIT_M {
-                stats.out_of_grid += 1;
-                continue;
-            }
-            let Some((col, row)) = self.geometry.cell_of(p.x, p.y) else {
-                stats.out_of_grid += 1;
-                continue;
+            let non_finite = binner.bin_block(&input, &mut binned);
+            let (accepted, full) = S::Cell::push_block(
+                self.cells.cells_mut(),
+                binned.slot.get(..n).unwrap_or(&[]),
+                binned.x.get(..n).unwrap_or(&[]),
+                binned.y.get(..n).unwrap_or(&[]),
+                binned.z.get(..n).unwrap_or(&[]),
+            );
+            // The tail of a short block holds the previous block's points (or
+            // zeros): binned, but not pushed, and not counted.
+            let non_finite = if n < INGEST_BLOCK {
+                input.non_finite(n)
+            } else {
+                non_finite
             };
-            let index = self.physical_index(col, row);
-            match self
-                .cells
-                .cells_mut()
-                .get_mut(index)
-                .map(|c| c.push_point(p))
-            {
-                Some(true) => stats.accepted += 1,
-                Some(false) => stats.cell_full += 1,
-                // Cannot happen (index checked by `cell_of`); counted, never a panic.
-                None => stats.out_of_grid += 1,
+            stats.points_in += n as u64;
+            stats.non_finite += non_finite;
+            stats.accepted += accepted;
+            stats.cell_full += full;
+            // Everything else had no cell (outside, beyond the elevation limit).
+            stats.out_of_grid += (n as u64)
+                .saturating_sub(non_finite)
+                .saturating_sub(accepted)
+                .saturating_sub(full);
+            if n < INGEST_BLOCK {
+                break;
             }
         }
         stats
@@ -310,7 +326,8 @@ impl<S: CellStorage> Grid<S> {
         if xyz_m.len() % 3 != 0 {
             return Err(IngestError::NotMultipleOf3 { len: xyz_m.len() });
         }
-        Ok(self.ingest_points(xyz_m.chunks_exact(3).map(|p| [p[0], p[1], p[2]])))
+        let mut chunks = xyz_m.chunks(3 * INGEST_BLOCK);
+        Ok(self.ingest_blocks(|block| chunks.next().map_or(0, |c| block.fill_xyz(c))))
     }
 
     /// Adds planar sensor-frame points (metres), e.g. the SR4000's x, y, z images.
@@ -327,8 +344,15 @@ impl<S: CellStorage> Grid<S> {
                 z: z_m.len(),
             });
         }
-        let points = x_m.iter().zip(y_m).zip(z_m).map(|((&x, &y), &z)| [x, y, z]);
-        Ok(self.ingest_points(points))
+        let mut chunks = x_m
+            .chunks(INGEST_BLOCK)
+            .zip(y_m.chunks(INGEST_BLOCK))
+            .zip(z_m.chunks(INGEST_BLOCK));
+        Ok(self.ingest_blocks(|block| {
+            chunks
+                .next()
+                .map_or(0, |((x, y), z)| block.fill_planar(x, y, z))
+        }))
     }
 
     /// Adds `n` points whose x, y, z are native-endian `f32`s found every
@@ -625,4 +649,285 @@ impl<S: CellStorage> Grid<S> {
 fn ring_add(start: u32, d: i32, len: u32) -> u32 {
     let len = i64::from(len);
     (i64::from(start) + i64::from(d)).rem_euclid(len) as u32
+}
+
+/// Points per block of the ingest pipeline. 128 points are 1.5 KiB of input and
+/// 2 KiB of accepted points on the stack: enough to amortise the per-block work,
+/// small enough for a microcontroller's stack.
+pub const INGEST_BLOCK: usize = 128;
+
+/// One block of sensor-frame points, structure of arrays.
+struct Block {
+    x: [f32; INGEST_BLOCK],
+    y: [f32; INGEST_BLOCK],
+    z: [f32; INGEST_BLOCK],
+}
+
+impl Block {
+    const EMPTY: Self = Self {
+        x: [0.0; INGEST_BLOCK],
+        y: [0.0; INGEST_BLOCK],
+        z: [0.0; INGEST_BLOCK],
+    };
+
+    /// Copies up to a block of interleaved xyz; returns the points copied.
+    #[inline]
+    fn fill_xyz(&mut self, xyz: &[f32]) -> usize {
+        let mut n = 0;
+        let slots = self
+            .x
+            .iter_mut()
+            .zip(self.y.iter_mut())
+            .zip(self.z.iter_mut());
+        for (((x, y), z), p) in slots.zip(xyz.chunks_exact(3)) {
+            if let [px, py, pz] = *p {
+                (*x, *y, *z) = (px, py, pz);
+            }
+            n += 1;
+        }
+        n
+    }
+
+    /// Copies up to a block of planar x, y, z (equal lengths); returns the count.
+    #[inline]
+    fn fill_planar(&mut self, x: &[f32], y: &[f32], z: &[f32]) -> usize {
+        let n = x.len().min(y.len()).min(z.len()).min(INGEST_BLOCK);
+        for (dst, src) in [(&mut self.x, x), (&mut self.y, y), (&mut self.z, z)] {
+            if let (Some(d), Some(s)) = (dst.get_mut(..n), src.get(..n)) {
+                d.copy_from_slice(s);
+            }
+        }
+        n
+    }
+
+    /// Non-finite points among the first `n`.
+    fn non_finite(&self, n: usize) -> u64 {
+        let points = self.x.iter().zip(&self.y).zip(&self.z).take(n);
+        points
+            .filter(|((x, y), z)| !(x.is_finite() && y.is_finite() && z.is_finite()))
+            .count() as u64
+    }
+
+    /// Takes up to a block of points; returns how many.
+    #[inline]
+    fn fill<I: Iterator<Item = [f32; 3]>>(&mut self, points: &mut I) -> usize {
+        let mut n = 0;
+        let slots = self
+            .x
+            .iter_mut()
+            .zip(self.y.iter_mut())
+            .zip(self.z.iter_mut());
+        for (((x, y), z), [px, py, pz]) in slots.zip(points) {
+            *x = px;
+            *y = py;
+            *z = pz;
+            n += 1;
+        }
+        n
+    }
+}
+
+/// One binned block: physical cell index (or a code: no cell) and map-frame
+/// coordinates.
+struct Binned {
+    slot: [u32; INGEST_BLOCK],
+    x: [f32; INGEST_BLOCK],
+    y: [f32; INGEST_BLOCK],
+    z: [f32; INGEST_BLOCK],
+}
+
+impl Binned {
+    const EMPTY: Self = Self {
+        slot: [0; INGEST_BLOCK],
+        x: [0.0; INGEST_BLOCK],
+        y: [0.0; INGEST_BLOCK],
+        z: [0.0; INGEST_BLOCK],
+    };
+}
+
+/// Per-point outcome of a block's vectorised pass; physical cell indices lie below
+/// these codes (the fast path is off for grids with that many cells). A code is not
+/// a cell of the storage, so [`Accumulator::push_block`] skips it.
+const CODE_NON_FINITE: u32 = u32::MAX;
+const CODE_OUT: u32 = u32::MAX - 1;
+/// Too close to a cell edge (or the grid's far edge) for the reciprocal to decide:
+/// the division decides, exactly as [`GridGeometry::cell_of`] always has.
+const CODE_NEAR_EDGE: u32 = u32::MAX - 2;
+
+/// Relative distance from a whole number (in cells) below which the reciprocal's
+/// product may fall on the other side of an edge than the division: `q·s⁻¹` and
+/// `q / s` differ by less than 4 units of 2⁻²⁴ relative (three roundings), so 8 is
+/// a margin of 2.
+const EDGE_REL: f32 = 1.0 / (1u32 << 21) as f32;
+
+/// Largest column or row count of the fast path: the floor in [`Binner::axis`]
+/// needs cell coordinates below 2²³ (a margin of 2 over the grid's far edge).
+const FAST_MAX_CELLS_PER_AXIS: u32 = 1 << 22;
+
+/// Everything the per-point work needs, unpacked once per ingest call.
+struct Binner<'g> {
+    /// Affine columns: x axis, y axis, z axis, translation.
+    m: [f32; 12],
+    geometry: &'g GridGeometry,
+    origin_m: [f32; 2],
+    cells_per_m: f32,
+    /// At or above this cell coordinate a point is outside by the division too.
+    out_above: [f32; 2],
+    cols: u32,
+    rows: u32,
+    ring: [u32; 2],
+    /// Whether the reciprocal may decide (see [`Binner::new`]); otherwise every
+    /// point is decided by the division.
+    fast: bool,
+}
+
+impl<'g> Binner<'g> {
+    fn new(transform: &Affine3A, geometry: &'g GridGeometry, ring: [u32; 2]) -> Self {
+        let cells_per_m = 1.0 / geometry.cell_size_m();
+        let (cols, rows) = (geometry.cols(), geometry.rows());
+        // The error bound behind EDGE_REL needs a normal reciprocal (a cell size
+        // above ~8.5e37 m would make it subnormal), exact cell coordinates, and
+        // indices that cannot collide with the codes.
+        let fast = cells_per_m.is_normal()
+            && cols <= FAST_MAX_CELLS_PER_AXIS
+            && rows <= FAST_MAX_CELLS_PER_AXIS
+            && geometry.cell_count() < CODE_NEAR_EDGE as usize;
+        let margin = 1.0 + 1.0 / (1u32 << 20) as f32;
+        Self {
+            m: transform.to_cols_array(),
+            geometry,
+            origin_m: geometry.origin_m(),
+            cells_per_m,
+            out_above: [cols as f32 * margin, rows as f32 * margin],
+            cols,
+            rows,
+            ring,
+            fast,
+        }
+    }
+
+    /// Sensor → map, in glam's order of operations (`((c0·x + c1·y) + c2·z) + t`,
+    /// no fused multiply-add), so every front end sees the same bits as
+    /// `Affine3A::transform_point3a`.
+    #[inline(always)]
+    fn transform(&self, x: f32, y: f32, z: f32) -> [f32; 3] {
+        let m = &self.m;
+        [
+            m[0] * x + m[3] * y + m[6] * z + m[9],
+            m[1] * x + m[4] * y + m[7] * z + m[10],
+            m[2] * x + m[5] * y + m[8] * z + m[11],
+        ]
+    }
+
+    /// Physical index of logical cell `(col, row)`, both in range.
+    #[inline(always)]
+    fn physical(&self, col: u32, row: u32) -> u32 {
+        // Wrapping: only used when `fast`, where nothing wraps; elsewhere the value
+        // is discarded, and wrapping keeps that free of overflow checks.
+        let mut c = col.wrapping_add(self.ring[0]);
+        if c >= self.cols {
+            c = c.wrapping_sub(self.cols);
+        }
+        let mut r = row.wrapping_add(self.ring[1]);
+        if r >= self.rows {
+            r = r.wrapping_sub(self.rows);
+        }
+        r.wrapping_mul(self.cols).wrapping_add(c)
+    }
+
+    /// Classifies a cell coordinate `q` (map coordinate minus origin, times cells
+    /// per metre) along one axis: `(outside, near_edge, k)`. `outside`: the division
+    /// puts it outside too. Otherwise, unless `near_edge`, the division's cell is
+    /// exactly `k = floor(q)` (which may still be past the last cell).
+    ///
+    /// Floor and conversion use the 2²³ trick (adding 2²³ leaves the nearest integer
+    /// in the low mantissa bits), so the loop stays in vector registers: a saturating
+    /// `as i32` would not vectorise. Valid for 0 ≤ q < 2²³; other `q` are outside.
+    #[inline(always)]
+    fn axis(&self, q: f32, out_above: f32) -> (bool, bool, u32) {
+        const TWO_23: f32 = 8_388_608.0;
+        // NaN fails both comparisons, so it is outside.
+        let outside = !(q >= 0.0 && q < out_above);
+        let r = q + TWO_23;
+        let nearest = r - TWO_23;
+        let above = nearest > q;
+        let k = r
+            .to_bits()
+            .wrapping_sub(TWO_23.to_bits())
+            .wrapping_sub(u32::from(above));
+        let floor = if above { nearest - 1.0 } else { nearest };
+        let frac = q - floor;
+        let tol = q * EDGE_REL;
+        let near = (frac <= tol) | (1.0 - frac <= tol);
+        (outside, near, k)
+    }
+
+    /// Bins a whole block (a short block's stale tail too: straight-line code is
+    /// faster than a variable trip count): transform, limits, cell (reciprocal, with
+    /// the division near edges). Writes, per point, the physical cell index or a
+    /// code at or above [`CODE_NEAR_EDGE`] (no cell), and the map-frame coordinates.
+    /// Returns the number of non-finite points.
+    fn bin_block(&self, input: &Block, out: &mut Binned) -> u64 {
+        let mut non_finite = 0_u32;
+        // Two vectorised passes (one would need more than SSE's 16 registers), no
+        // branches on the data. First: transform, finite, elevation limit.
+        let lanes = input.x.iter().zip(&input.y).zip(&input.z);
+        let outs = out.slot.iter_mut().zip(out.x.iter_mut());
+        let outs = outs.zip(out.y.iter_mut()).zip(out.z.iter_mut());
+        for (((&x, &y), &z), (((c, mx), my), mz)) in lanes.zip(outs) {
+            let finite = x.is_finite() & y.is_finite() & z.is_finite();
+            let [px, py, pz] = self.transform(x, y, z);
+            // A finite but huge input can overflow in the transform; its x, y are
+            // then outside the grid, and a huge z is beyond the elevation limit.
+            let elevation_ok = pz.abs() <= ELEVATION_LIMIT_M;
+            non_finite += u32::from(!finite);
+            let v = if elevation_ok { 0 } else { CODE_OUT };
+            *c = if finite { v } else { CODE_NON_FINITE };
+            (*mx, *my, *mz) = (px, py, pz);
+        }
+        // Second: the cell.
+        for ((c, &px), &py) in out.slot.iter_mut().zip(&out.x).zip(&out.y) {
+            let qx = (px - self.origin_m[0]) * self.cells_per_m;
+            let qy = (py - self.origin_m[1]) * self.cells_per_m;
+            let (out_x, near_x, kx) = self.axis(qx, self.out_above[0]);
+            let (out_y, near_y, ky) = self.axis(qy, self.out_above[1]);
+            let inside = kx < self.cols && ky < self.rows;
+            // Written as selects from the last rule to the first.
+            let cell = self.physical(kx.min(self.cols - 1), ky.min(self.rows - 1));
+            let mut v = if inside { cell } else { CODE_OUT };
+            v = if near_x | near_y | !self.fast {
+                CODE_NEAR_EDGE
+            } else {
+                v
+            };
+            v = if out_x | out_y { CODE_OUT } else { v };
+            *c = if *c == 0 { v } else { *c };
+        }
+        // Near an edge the division decides, exactly as `GridGeometry::cell_of`.
+        let points = out.slot.iter_mut().zip(&out.x).zip(&out.y);
+        for ((c, &px), &py) in points {
+            if *c == CODE_NEAR_EDGE {
+                *c = match self.geometry.cell_of(px, py) {
+                    Some((col, row)) => self.physical_any(col, row),
+                    None => CODE_OUT,
+                };
+            }
+        }
+        u64::from(non_finite)
+    }
+
+    /// [`Binner::physical`] for any grid size (in `usize`, then back: a physical
+    /// index is below the cell count, which fits `u32`).
+    fn physical_any(&self, col: u32, row: u32) -> u32 {
+        let (cols, rows) = (self.cols as usize, self.rows as usize);
+        let mut c = col as usize + self.ring[0] as usize;
+        if c >= cols {
+            c -= cols;
+        }
+        let mut r = row as usize + self.ring[1] as usize;
+        if r >= rows {
+            r -= rows;
+        }
+        (r * cols + c) as u32
+    }
 }

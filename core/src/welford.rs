@@ -26,6 +26,31 @@ pub trait Accumulator: Copy {
     /// The spread that defines roughness (metres): for [`Welford`] the sample standard
     /// deviation of elevation. `None` below 2 points.
     fn roughness_std_m(&self) -> Option<f32>;
+
+    /// Adds a block of map-frame points (metres) in order: point `i` goes to
+    /// `cells[slots[i]]`. Returns `(accepted, cell_full)`; a slot outside `cells` is
+    /// neither (the grid counts it). The grid's ingest calls this once per block of
+    /// [`crate::grid::INGEST_BLOCK`] points; the default is one [`Accumulator::push_point`]
+    /// each, and an accumulator may do better (see [`Welford`]'s).
+    fn push_block(
+        cells: &mut [Self],
+        slots: &[u32],
+        x_m: &[f32],
+        y_m: &[f32],
+        z_m: &[f32],
+    ) -> (u64, u64) {
+        let (mut accepted, mut full) = (0, 0);
+        for (((&slot, &x), &y), &z) in slots.iter().zip(x_m).zip(y_m).zip(z_m) {
+            if let Some(cell) = cells.get_mut(slot as usize) {
+                if cell.push_point(Vec3A::new(x, y, z)) {
+                    accepted += 1;
+                } else {
+                    full += 1;
+                }
+            }
+        }
+        (accepted, full)
+    }
 }
 
 /// Welford's streaming mean and variance of elevations (one grid cell).
@@ -95,23 +120,54 @@ impl Welford {
             *self = *other;
             return true;
         }
-        let Some(total) = self.count.checked_add(other.count) else {
+        self.merge_parts(
+            other.count,
+            f64::from(other.shift_m),
+            f64::from(other.mean_rel_m),
+            f64::from(other.m2_m2),
+        )
+    }
+
+    /// Chan's combination with a non-empty `self` and a group of `n_b` samples whose
+    /// mean is `shift_b + mean_rel_b` and whose M2 is `m2_b`, all in `f64`.
+    fn merge_parts(&mut self, n_b: u32, shift_b: f64, mean_rel_b: f64, m2_b: f64) -> bool {
+        let Some(total) = self.count.checked_add(n_b) else {
             return false;
         };
         let n_a = f64::from(self.count);
-        let n_b = f64::from(other.count);
+        let n_b = f64::from(n_b);
         let n = f64::from(total);
         // Other's mean, expressed relative to our shift.
-        let mean_b =
-            (f64::from(other.shift_m) - f64::from(self.shift_m)) + f64::from(other.mean_rel_m);
+        let mean_b = (shift_b - f64::from(self.shift_m)) + mean_rel_b;
         let mean_a = f64::from(self.mean_rel_m);
         let delta = mean_b - mean_a;
         let mean = mean_a + delta * (n_b / n);
-        let m2 = f64::from(self.m2_m2) + f64::from(other.m2_m2) + delta * delta * (n_a * n_b / n);
+        let m2 = f64::from(self.m2_m2) + m2_b + delta * delta * (n_a * n_b / n);
         self.count = total;
         self.mean_rel_m = mean as f32;
         self.m2_m2 = m2 as f32;
         true
+    }
+
+    /// Folds in a run of `run.k ≥ 2` samples (see [`Run`]); the caller has checked
+    /// that the count does not overflow.
+    #[inline(never)]
+    fn push_run(&mut self, run: &Run) {
+        let k = f64::from(run.k);
+        let mean_rel = run.s1 / k;
+        // Sums about the run's own first sample, exact products in f64: the
+        // cancellation here costs nothing like f32's.
+        let m2 = (run.s2 - run.s1 * mean_rel).max(0.0);
+        if self.count == 0 {
+            *self = Self {
+                count: run.k,
+                shift_m: run.first_m,
+                mean_rel_m: mean_rel as f32,
+                m2_m2: m2 as f32,
+            };
+        } else {
+            self.merge_parts(run.k, f64::from(run.first_m), mean_rel, m2);
+        }
     }
 
     /// Number of samples.
@@ -164,6 +220,108 @@ impl Accumulator for Welford {
 
     fn roughness_std_m(&self) -> Option<f32> {
         self.std()
+    }
+
+    /// Consecutive points that land in the same cell (an SR4000 frame in row order
+    /// puts several neighbouring pixels in one cell) are summed in registers as a
+    /// run and folded into the cell once, by Chan's combination; a point on its own
+    /// is a plain [`Welford::push`]. That removes the store-to-load chain through the
+    /// cell (and its divide) from every point of a run.
+    fn push_block(
+        cells: &mut [Self],
+        slots: &[u32],
+        _x_m: &[f32],
+        _y_m: &[f32],
+        z_m: &[f32],
+    ) -> (u64, u64) {
+        let (mut accepted, mut full) = (0_u64, 0_u64);
+        let mut run = Run::NONE;
+        for (&slot, &z) in slots.iter().zip(z_m) {
+            if slot == run.slot {
+                if run.k < run.room {
+                    run.add(z);
+                } else {
+                    full += 1;
+                }
+                continue;
+            }
+            accepted += u64::from(run.flush(cells));
+            run = match cells.get(slot as usize) {
+                Some(cell) if cell.count < u32::MAX => Run::start(slot, z, u32::MAX - cell.count),
+                Some(_) => {
+                    full += 1;
+                    Run::NONE
+                }
+                None => Run::NONE,
+            };
+        }
+        accepted += u64::from(run.flush(cells));
+        (accepted, full)
+    }
+}
+
+/// Samples for one cell taken in a row, kept in registers: `k` samples, the first
+/// `first_m`, and the sums of `e − first_m` and its square in `f64` (an `f32`
+/// difference squared is exact in `f64`).
+#[derive(Clone, Copy)]
+struct Run {
+    /// The cell; `u32::MAX` for no run (a grid's physical indices are below
+    /// `cols × rows ≤ u32::MAX`, and a slot outside the cells flushes nowhere).
+    slot: u32,
+    k: u32,
+    /// Samples the cell can still take before its count would overflow.
+    room: u32,
+    first_m: f32,
+    s1: f64,
+    s2: f64,
+}
+
+impl Run {
+    /// No run. Points with slot `u32::MAX` (a grid's code for "no cell", never a
+    /// physical index) extend it harmlessly: it flushes into no cell.
+    const NONE: Self = Self {
+        slot: u32::MAX,
+        k: 0,
+        room: u32::MAX,
+        first_m: 0.0,
+        s1: 0.0,
+        s2: 0.0,
+    };
+
+    #[inline(always)]
+    fn start(slot: u32, elevation_m: f32, room: u32) -> Self {
+        Self {
+            slot,
+            k: 1,
+            room,
+            first_m: elevation_m,
+            s1: 0.0,
+            s2: 0.0,
+        }
+    }
+
+    #[inline(always)]
+    fn add(&mut self, elevation_m: f32) {
+        let d = f64::from(elevation_m) - f64::from(self.first_m);
+        self.k += 1;
+        self.s1 += d;
+        self.s2 += d * d;
+    }
+
+    /// Folds the run into its cell; returns the samples accepted.
+    #[inline(always)]
+    fn flush(&self, cells: &mut [Welford]) -> u32 {
+        let Some(cell) = cells.get_mut(self.slot as usize) else {
+            return 0;
+        };
+        match self.k {
+            0 => 0,
+            1 => u32::from(cell.push(self.first_m)),
+            k => {
+                cell.push_run(self);
+                k
+            }
+        }
     }
 }
 
@@ -332,6 +490,53 @@ mod tests {
         one.push(1.0);
         assert!(!w.merge(&one));
         assert_eq!(w, before);
+    }
+
+    #[test]
+    fn a_run_stops_at_a_full_count() {
+        // Two cells two and one short of full; a run of 5 into each, then one more.
+        let near_full = |room: u32| Welford {
+            count: u32::MAX - room,
+            shift_m: 1.0,
+            mean_rel_m: 0.0,
+            m2_m2: 0.0,
+        };
+        let mut cells = [near_full(2), near_full(1)];
+        let slots = [0, 0, 0, 0, 0, 1, 1, 1, 1, 1, 0];
+        let z = [1.0_f32; 11];
+        let (accepted, full) = Welford::push_block(&mut cells, &slots, &z, &z, &z);
+        assert_eq!((accepted, full), (3, 8));
+        assert!(cells.iter().all(|c| c.count == u32::MAX));
+        // A slot outside the cells is neither accepted nor full.
+        let mut cells = [Welford::EMPTY];
+        assert_eq!(Welford::push_block(&mut cells, &[7, 0], &z, &z, &z), (1, 0));
+    }
+
+    #[test]
+    fn a_run_equals_pushing_each_sample() {
+        let values: [f32; 9] = [
+            350.01, 350.02, 349.99, 350.0, 350.04, 349.97, 350.0, 350.01, 350.03,
+        ];
+        let mut one_by_one = Welford::new();
+        for &v in &values {
+            assert!(one_by_one.push(v));
+        }
+        let mut cells = [Welford::EMPTY];
+        // A first sample alone, then a run of the rest (the Chan fold of a run).
+        assert_eq!(
+            Welford::push_block(&mut cells, &[0], &values, &values, &values[..1]),
+            (1, 0)
+        );
+        let rest = &values[1..];
+        let slots = [0_u32; 8];
+        assert_eq!(
+            Welford::push_block(&mut cells, &slots, rest, rest, rest),
+            (8, 0)
+        );
+        let (a, b) = (cells[0], one_by_one);
+        assert_eq!(a.count(), b.count());
+        assert!((a.mean().unwrap() - b.mean().unwrap()).abs() < 1e-4);
+        assert!((a.std().unwrap() - b.std().unwrap()).abs() < 1e-6 * 0.03 + 1e-7);
     }
 
     #[test]
