@@ -41,13 +41,22 @@ pub(super) fn open(
     })?;
     let head = head.get(..head_len).unwrap_or(&[]);
     check_evlrs(&mut input, head, len_bytes, format)?;
-    if head.get(104).is_some_and(|b| b & 0xC0 != 0) {
-        let total = le_u32(head, 107).map(u64::from).unwrap_or(0);
-        let total = match (total, le_u64(head, 247)) {
-            (0, Some(n)) if head.get(25).is_some_and(|&m| m >= 4) => n,
-            (n, _) => n,
-        };
-        check_laszip(&mut input, head, len_bytes, total, format)?;
+    // The point count as the las crate takes it: the legacy u32, or (LAS 1.4, legacy 0)
+    // the u64 at byte 247.
+    let declared = le_u32(head, 107).map(u64::from).unwrap_or(0);
+    let declared = match (declared, le_u64(head, 247)) {
+        (0, Some(n)) if head.get(25).is_some_and(|&m| m >= 4) => n,
+        (n, _) => n,
+    };
+    let compressed = head.get(104).is_some_and(|b| b & 0xC0 != 0);
+    if compressed {
+        check_laz_count(declared, len_bytes, format)?;
+        check_laszip(&mut input, head, len_bytes, declared, format)?;
+    } else if head.len() >= 227 {
+        // Before the las crate computes the end of the points as offset + count ×
+        // record length in u64, which a lying count overflows (a panic in debug
+        // builds, a wrapped offset in release).
+        check_las_size(head, declared, len_bytes, format)?;
     }
     input
         .seek(SeekFrom::Start(0))
@@ -58,32 +67,19 @@ pub(super) fn open(
     let reader = las::Reader::new(input).map_err(|e| classify(format, len_bytes, e.to_string()))?;
     let header = reader.header().clone();
     let total = header.number_of_points();
-    if !header.point_format().is_compressed {
-        // Check the size up front so a cut-off download is reported as such, with
-        // numbers, instead of as a generic end-of-file deep in the point loop.
+    // The same checks on the las crate's reading of the header (they hold by the
+    // checks above; kept so the two readings cannot drift apart unnoticed).
+    if header.point_format().is_compressed {
+        check_laz_count(total, len_bytes, format)?;
+    } else {
         let record = u64::from(header.point_format().len());
-        let start = header_point_offset(head).unwrap_or(0);
-        let need = start.saturating_add(total.saturating_mul(record));
-        if need > len_bytes {
-            let have = len_bytes.saturating_sub(start) / record.max(1);
-            return Err(ReadError::Truncated {
-                format,
-                detail: format!(
-                    "header declares {total} points ({need} bytes) but the file has {len_bytes} bytes \
-                     (room for {have} points)"
-                ),
-            });
-        }
-    } else if total > MAX_LAZ_POINTS_PER_BYTE.saturating_mul(len_bytes) {
-        // A corrupt count would otherwise have the decompressor turn garbage into
-        // billions of points (minutes of work, gigabytes; on wasm an abort).
-        return Err(ReadError::Malformed {
+        check_points_fit(
+            header_point_offset(head).unwrap_or(0),
+            record,
+            total,
+            len_bytes,
             format,
-            detail: format!(
-                "header declares {total} points, more than a {len_bytes}-byte LAZ file can hold \
-                 (at most {MAX_LAZ_POINTS_PER_BYTE} points per compressed byte)"
-            ),
-        });
+        )?;
     }
     let b = header.bounds();
     let info = SourceInfo {
@@ -185,6 +181,58 @@ impl PointSource for LasSource {
     fn filtered(&self) -> u64 {
         self.filtered
     }
+}
+
+/// A LAZ count the file cannot hold: a corrupt count would otherwise have the
+/// decompressor turn garbage into billions of points (minutes of work, gigabytes; on
+/// wasm an abort).
+fn check_laz_count(total: u64, len_bytes: u64, format: Format) -> Result<(), ReadError> {
+    if total > MAX_LAZ_POINTS_PER_BYTE.saturating_mul(len_bytes) {
+        return Err(ReadError::Malformed {
+            format,
+            detail: format!(
+                "header declares {total} points, more than a {len_bytes}-byte LAZ file can hold \
+                 (at most {MAX_LAZ_POINTS_PER_BYTE} points per compressed byte)"
+            ),
+        });
+    }
+    Ok(())
+}
+
+/// Uncompressed LAS: the declared points must fit in the file, checked with
+/// arithmetic that cannot overflow, so a cut-off download is reported as such, with
+/// numbers, instead of as a generic end-of-file deep in the point loop.
+fn check_las_size(
+    head: &[u8],
+    total: u64,
+    len_bytes: u64,
+    format: Format,
+) -> Result<(), ReadError> {
+    let record = le_u16(head, 105).map_or(0, u64::from);
+    let start = header_point_offset(head).unwrap_or(0);
+    check_points_fit(start, record, total, len_bytes, format)
+}
+
+fn check_points_fit(
+    start: u64,
+    record: u64,
+    total: u64,
+    len_bytes: u64,
+    format: Format,
+) -> Result<(), ReadError> {
+    let need = total.checked_mul(record).and_then(|b| b.checked_add(start));
+    if need.is_none_or(|need| need > len_bytes) {
+        let have = len_bytes.saturating_sub(start) / record.max(1);
+        let need = need.map_or_else(|| "more than 2^64".to_owned(), |n| n.to_string());
+        return Err(ReadError::Truncated {
+            format,
+            detail: format!(
+                "header declares {total} points ({need} bytes) but the file has {len_bytes} bytes \
+                 (room for {have} points)"
+            ),
+        });
+    }
+    Ok(())
 }
 
 fn le_u16(b: &[u8], at: usize) -> Option<u16> {
@@ -299,6 +347,10 @@ fn check_laszip(
     let Some(vlr) = laz_vlr else {
         return Ok(()); // No LASzip VLR: the las crate says so.
     };
+    if vlr.items().is_empty() {
+        // The laz crate `expect`s at least one item (a panic; on wasm32 an abort).
+        return Err(malformed("the LASzip VLR describes no point fields".into()));
+    }
     let record_len = le_u16(head, 105).map_or(0, u64::from);
     // Summed here in u64: `LazVlr::items_size` sums u16s and overflows on garbage.
     let items_len: u64 = vlr.items().iter().map(|i| u64::from(i.size())).sum();
@@ -353,8 +405,10 @@ fn check_laszip(
     let table = laz::laszip::ChunkTable::read_from(&mut *input, &vlr)
         .map_err(|e| malformed(format!("LASzip chunk table: {e}")))?;
     let mut bytes = 0u64;
+    let mut points = 0u64;
     for (i, entry) in table.as_ref().iter().enumerate() {
         bytes = bytes.saturating_add(entry.byte_count);
+        points = points.saturating_add(entry.point_count);
         if entry.point_count > cap_points || bytes > len_bytes {
             return Err(malformed(format!(
                 "LASzip chunk {} of {chunks} declares {} points in {} bytes, more than the \
@@ -364,6 +418,14 @@ fn check_laszip(
                 entry.byte_count
             )));
         }
+    }
+    if points < total_points {
+        // The decompressor would index past the table for the points after it (a
+        // panic; on wasm32 an abort).
+        return Err(malformed(format!(
+            "the LASzip chunk table holds {points} points in {chunks} chunks but the header \
+             declares {total_points}"
+        )));
     }
     Ok(())
 }

@@ -1,0 +1,417 @@
+//! Files whose headers lie about sizes, one per format and per size field a parser
+//! trusts: each is refused with an error that names the problem, no parser panics
+//! (a caught panic reads "parser failed: ..."; on wasm32 it would abort the module),
+//! and the peak heap while reading stays within a fixed multiple of the input's size.
+//!
+//! The LAS/LAZ cases are the defects a fuzzing run found (issue #12); each names its
+//! finding. Heap is measured with a counting global allocator in this test binary;
+//! the measured sections run one at a time (a lock).
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::io::Cursor;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Mutex;
+
+use ri_io::{read_cloud, Format, ReadError, ReadOptions};
+
+struct Counting;
+
+static CURRENT: AtomicUsize = AtomicUsize::new(0);
+static PEAK: AtomicUsize = AtomicUsize::new(0);
+
+fn grew(bytes: usize) {
+    let now = CURRENT.fetch_add(bytes, Ordering::SeqCst) + bytes;
+    PEAK.fetch_max(now, Ordering::SeqCst);
+}
+
+// SAFETY: every call is forwarded to the system allocator unchanged; the counters only
+// observe sizes.
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        // SAFETY: the caller's contract for `alloc` is passed through.
+        let p = unsafe { System.alloc(layout) };
+        if !p.is_null() {
+            grew(layout.size());
+        }
+        p
+    }
+    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
+        // SAFETY: as above.
+        let p = unsafe { System.alloc_zeroed(layout) };
+        if !p.is_null() {
+            grew(layout.size());
+        }
+        p
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: as above.
+        unsafe { System.dealloc(ptr, layout) };
+        CURRENT.fetch_sub(layout.size(), Ordering::SeqCst);
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        // SAFETY: as above.
+        let p = unsafe { System.realloc(ptr, layout, new_size) };
+        if !p.is_null() {
+            CURRENT.fetch_sub(layout.size(), Ordering::SeqCst);
+            grew(new_size);
+        }
+        p
+    }
+}
+
+#[global_allocator]
+static ALLOCATOR: Counting = Counting;
+
+static MEASURE: Mutex<()> = Mutex::new(());
+
+/// The allocation bound every reader must keep whatever a header says: a fixed
+/// multiple of the input (the in-memory copy `read_cloud` makes, decoded points at
+/// 24 bytes each from at least a few bytes of input each, buffers that double) plus a
+/// fixed allowance for chunk buffers and parser state.
+fn bound_bytes(input_len: usize) -> usize {
+    64 * input_len + (4 << 20)
+}
+
+/// Reads `bytes` and returns the result with the peak heap growth while it ran.
+fn read_measured(bytes: &[u8], format: Format) -> (Result<usize, ReadError>, usize) {
+    let _lock = MEASURE.lock().unwrap_or_else(|e| e.into_inner());
+    let base = CURRENT.load(Ordering::SeqCst);
+    PEAK.store(base, Ordering::SeqCst);
+    let r = read_cloud(bytes, format, &ReadOptions::default()).map(|c| c.len());
+    let peak = PEAK.load(Ordering::SeqCst).saturating_sub(base);
+    (r, peak)
+}
+
+/// The file is refused with an error containing `want`, no parser panicked, and the
+/// heap stayed within the bound.
+fn refused(name: &str, bytes: &[u8], format: Format, want: &str) {
+    let (r, peak) = read_measured(bytes, format);
+    eprintln!(
+        "{name}: {} bytes -> {r:?}, peak heap {peak} bytes",
+        bytes.len()
+    );
+    let detail = match &r {
+        Err(ReadError::Malformed { detail, .. } | ReadError::Truncated { detail, .. }) => detail,
+        other => panic!("{name}: expected a malformed/truncated error, got {other:?}"),
+    };
+    assert!(
+        !detail.starts_with("parser failed"),
+        "{name}: a parser panicked: {detail}"
+    );
+    assert!(detail.contains(want), "{name}: {detail:?} lacks {want:?}");
+    assert!(
+        peak <= bound_bytes(bytes.len()),
+        "{name}: peak heap {peak} bytes for a {}-byte file",
+        bytes.len()
+    );
+}
+
+fn le_u16(b: &[u8], at: usize) -> usize {
+    usize::from(u16::from_le_bytes([b[at], b[at + 1]]))
+}
+fn le_u32(b: &[u8], at: usize) -> usize {
+    u32::from_le_bytes([b[at], b[at + 1], b[at + 2], b[at + 3]]) as usize
+}
+
+/// A LAS/LAZ file of `n` points written by the `las` crate.
+fn las_file(version: (u8, u8), point_format: u8, compressed: bool, n: usize) -> Vec<u8> {
+    let mut b = las::Builder::from(version);
+    b.point_format = las::point::Format::new(point_format).expect("format");
+    b.point_format.is_compressed = compressed;
+    let t = |offset| las::Transform {
+        scale: 0.001,
+        offset,
+    };
+    b.transforms = las::Vector {
+        x: t(273_000.0),
+        y: t(5_274_000.0),
+        z: t(0.0),
+    };
+    let header = b.into_header().expect("header");
+    let mut w = las::Writer::new(Cursor::new(Vec::new()), header).expect("writer");
+    for i in 0..n {
+        let f = i as f64;
+        w.write_point(las::Point {
+            x: 273_400.0 + 0.1 * (f * 0.37).sin(),
+            y: 5_274_400.0 + 0.05 * f,
+            z: 800.0 + 0.01 * (f * 0.3).sin(),
+            gps_time: Some(0.0),
+            ..Default::default()
+        })
+        .expect("point");
+    }
+    w.into_inner().expect("finish").into_inner()
+}
+
+/// Offset to point data (LAS header bytes 96..100).
+fn point_offset(f: &[u8]) -> usize {
+    le_u32(f, 96)
+}
+
+/// The unmodified files read, with every point: the mutations below are what fails.
+#[test]
+fn the_unmodified_seed_files_read() {
+    for (version, pf, compressed) in [
+        ((1, 2), 1, false),
+        ((1, 2), 1, true),
+        ((1, 4), 6, false),
+        ((1, 4), 6, true),
+    ] {
+        let f = las_file(version, pf, compressed, 300);
+        let format = if compressed { Format::Laz } else { Format::Las };
+        let (r, _) = read_measured(&f, format);
+        assert_eq!(r.ok(), Some(300), "{version:?} format {pf} {compressed}");
+    }
+}
+
+/// Finding 1: the chunk table's count (u32 at chunk-table offset + 4) set to
+/// 0xFFFFFFFF had the laz crate reserve 64 GB and abort.
+#[test]
+fn laz_chunk_table_count_beyond_the_file_is_refused() {
+    let mut f = las_file((1, 2), 1, true, 300);
+    let at = point_offset(&f);
+    let table = u64::from_le_bytes(f[at..at + 8].try_into().unwrap()) as usize;
+    f[table + 4..table + 8].copy_from_slice(&u32::MAX.to_le_bytes());
+    refused("chunk count", &f, Format::Laz, "declares 4294967295 chunks");
+}
+
+/// Finding 2: LAS 1.4, start of the first EVLR at the end of the file, one EVLR whose
+/// u64 length is 0x6d6d6d6d6d6d6d6d: the las crate resized a buffer to 7.9e18 bytes.
+#[test]
+fn las14_evlr_length_past_the_end_is_refused() {
+    let mut f = las_file((1, 4), 6, false, 50);
+    let end = f.len() as u64;
+    f[235..243].copy_from_slice(&end.to_le_bytes());
+    f[243..247].copy_from_slice(&1u32.to_le_bytes());
+    let mut evlr = vec![0u8; 60];
+    evlr[2..8].copy_from_slice(b"lying\0");
+    evlr[20..28].copy_from_slice(&0x6d6d_6d6d_6d6d_6d6du64.to_le_bytes());
+    f.extend_from_slice(&evlr);
+    refused(
+        "EVLR length",
+        &f,
+        Format::Las,
+        "extended VLR 1 of 1 declares 7885078839350357357 bytes",
+    );
+    // And an EVLR that would start past the end.
+    let mut g = las_file((1, 4), 6, false, 50);
+    let past = g.len() as u64 + 1000;
+    g[235..243].copy_from_slice(&past.to_le_bytes());
+    g[243..247].copy_from_slice(&1u32.to_le_bytes());
+    refused("EVLR start", &g, Format::Las, "past the end of the");
+}
+
+/// The LASzip VLR's data: (offset of its first byte, its length).
+fn laszip_vlr(f: &[u8]) -> (usize, usize) {
+    let mut at = le_u16(f, 94);
+    for _ in 0..le_u32(f, 100) {
+        let len = le_u16(f, at + 20);
+        if &f[at + 2..at + 16] == b"laszip encoded" {
+            return (at + 54, len);
+        }
+        at += 54 + len;
+    }
+    panic!("no LASzip VLR");
+}
+
+/// LASzip VLR fields (see laz's `LazVlr::read_from`): chunk size at +12, item count at
+/// +32, items (type u16, size u16, version u16) from +34.
+#[test]
+fn laszip_vlr_lies_are_refused() {
+    let seed = las_file((1, 2), 1, true, 300);
+    let (vlr, _) = laszip_vlr(&seed);
+
+    let mut f = seed.clone();
+    f[vlr + 12..vlr + 16].copy_from_slice(&0xFFFF_FFFEu32.to_le_bytes());
+    refused(
+        "chunk size",
+        &f,
+        Format::Laz,
+        "declares chunks of 4294967294 points",
+    );
+
+    // 0 means variable-size chunks to laz, whose table then lacks point counts.
+    let mut f = seed.clone();
+    f[vlr + 12..vlr + 16].copy_from_slice(&0u32.to_le_bytes());
+    refused("chunk size 0", &f, Format::Laz, "LASzip chunk table");
+
+    // An item's size no longer matching the header's record length.
+    let mut f = seed.clone();
+    f[vlr + 36..vlr + 38].copy_from_slice(&0xFFFFu16.to_le_bytes());
+    refused("item size", &f, Format::Laz, "-byte points but the header");
+
+    // Finding 6a: no items (the laz crate `expect`s one), with a header record length
+    // of 0 so the size check alone does not catch it.
+    let mut f = seed.clone();
+    f[vlr + 32..vlr + 34].copy_from_slice(&0u16.to_le_bytes());
+    f[105..107].copy_from_slice(&0u16.to_le_bytes());
+    refused("no items", &f, Format::Laz, "describes no point fields");
+}
+
+/// A chunk table that holds fewer points than the header declares: the decompressor
+/// indexed past it (finding 6c, chunk index out of bounds).
+#[test]
+fn laz_points_beyond_the_chunk_table_are_refused() {
+    // 120 000 points: three chunks of 50 000. The header's count raised to 200 000
+    // (still < 8 points per byte) leaves points past the table's 150 000.
+    let mut f = las_file((1, 2), 1, true, 120_000);
+    f[107..111].copy_from_slice(&200_000u32.to_le_bytes());
+    refused(
+        "points past the table",
+        &f,
+        Format::Laz,
+        "chunk table holds 150000 points in 3 chunks but the header declares 200000",
+    );
+}
+
+/// Finding 4: LAS 1.4 point format 6, the u32 after a chunk's point count (the first
+/// layer's size) set to 0xFFFFFFFD: a 4 GiB zeroed buffer before reading (4.2 GB RSS
+/// for a 624-byte file). The patched laz (vendor/laz) reads the bytes present.
+#[test]
+fn laz_layer_size_beyond_the_file_allocates_nothing_big() {
+    let mut f = las_file((1, 4), 6, true, 300);
+    let record = le_u16(&f, 105);
+    // Chunk: 8-byte chunk-table offset, the first point raw, u32 point count, then
+    // the layer sizes.
+    let layer = point_offset(&f) + 8 + record + 4;
+    f[layer..layer + 4].copy_from_slice(&0xFFFF_FFFDu32.to_le_bytes());
+    refused("layer size", &f, Format::Laz, "points");
+}
+
+/// Finding 7: a LAS 1.4 u64 point count whose end-of-points offset overflows u64
+/// (the las crate multiplies unchecked: a panic in debug builds).
+#[test]
+fn las_point_count_overflowing_the_end_offset_is_refused() {
+    let mut f = las_file((1, 4), 6, false, 50);
+    f[107..111].copy_from_slice(&0u32.to_le_bytes());
+    f[247..255].copy_from_slice(&(u64::MAX / 3).to_le_bytes());
+    refused(
+        "end of points",
+        &f,
+        Format::Las,
+        "(more than 2^64 bytes) but the file has",
+    );
+    // Legacy LAS 1.2: u32 count too large for the file.
+    let mut g = las_file((1, 2), 1, false, 50);
+    g[107..111].copy_from_slice(&u32::MAX.to_le_bytes());
+    refused(
+        "LAS 1.2 count",
+        &g,
+        Format::Las,
+        "header declares 4294967295 points",
+    );
+}
+
+/// Finding 3: laz's GPS-time decompressor recursed once per "switch sequence" symbol,
+/// so compressed bytes that decode to a long run of them overflowed any stack (a
+/// SIGSEGV, not an error). The compressed stream of a file whose GPS times are all
+/// equal is overwritten with 0xFF (which decodes to the highest symbol again and
+/// again) and read on a thread with a 256 KiB stack: the patched decompressor
+/// (vendor/laz, a loop) ends with an error; the recursive one overflowed.
+#[test]
+fn laz_gps_time_sequence_switches_do_not_recurse() {
+    for (version, pf) in [((1, 2), 1), ((1, 4), 6)] {
+        let mut f = las_file(version, pf, true, 20_000);
+        let at = point_offset(&f);
+        let table = u64::from_le_bytes(f[at..at + 8].try_into().unwrap()) as usize;
+        let record = le_u16(&f, 105);
+        // Keep the first (raw) point and, for layered chunks, the point count and
+        // layer sizes; everything up to the chunk table becomes 0xFF.
+        let start = at + 8 + record + if pf >= 6 { 4 + 4 * 9 } else { 0 };
+        f[start..table].fill(0xFF);
+        let format = Format::Laz;
+        let r = std::thread::Builder::new()
+            .stack_size(256 << 10)
+            .spawn(move || read_cloud(&f, format, &ReadOptions::default()).map(|c| c.len()))
+            .expect("thread")
+            .join()
+            .expect("the reader thread panicked");
+        eprintln!("{version:?} format {pf}: {r:?}");
+        match r {
+            Err(ReadError::Malformed { detail, .. } | ReadError::Truncated { detail, .. }) => {
+                assert!(!detail.starts_with("parser failed"), "{detail}");
+            }
+            // Garbage that happens to decode to points is fine too; only a crash is not.
+            Ok(_) => {}
+            Err(other) => panic!("unexpected error {other:?}"),
+        }
+    }
+}
+
+/// Finding 5: PCD binary_compressed whose block sizes (compressed 1, uncompressed
+/// 0xFFFFFFFF) would have pcd-rs size buffers up to 4 GiB.
+#[test]
+fn pcd_compressed_sizes_beyond_the_file_are_refused() {
+    let mut f = b"VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 1\n\
+HEIGHT 1\nPOINTS 1\nDATA binary_compressed\n"
+        .to_vec();
+    f.extend_from_slice(&1u32.to_le_bytes());
+    f.extend_from_slice(&u32::MAX.to_le_bytes());
+    refused("pcd compressed sizes", &f, Format::Pcd, "");
+    // And a compressed size beyond the bytes present.
+    let mut g = f[..f.len() - 8].to_vec();
+    g.extend_from_slice(&u32::MAX.to_le_bytes());
+    g.extend_from_slice(&12u32.to_le_bytes());
+    g.extend_from_slice(&[0u8; 16]);
+    refused("pcd compressed length", &g, Format::Pcd, "");
+}
+
+/// Text and binary PCD/PLY headers and an XYZ file claiming far more points (or wider
+/// records) than they hold: an error, never a buffer sized from the claim.
+#[test]
+fn pcd_ply_and_xyz_counts_beyond_the_file_are_refused() {
+    let pcd = |data: &str, points: &str, size: &str| {
+        format!(
+            "VERSION 0.7\nFIELDS x y z\nSIZE {size}\nTYPE F F F\nCOUNT 1 1 1\nWIDTH {points}\n\
+             HEIGHT 1\nPOINTS {points}\nDATA {data}\n"
+        )
+        .into_bytes()
+    };
+    let mut binary = pcd("binary", "4000000000", "4 4 4");
+    binary.extend_from_slice(&[0u8; 36]);
+    refused("pcd binary count", &binary, Format::Pcd, "");
+    let mut wide = pcd("binary", "3", "4 4 4000000000");
+    wide.extend_from_slice(&[0u8; 36]);
+    refused("pcd field size", &wide, Format::Pcd, "");
+    let mut ascii = pcd("ascii", "4000000000", "4 4 4");
+    ascii.extend_from_slice(b"1 2 3\n4 5 6\n");
+    refused("pcd ascii count", &ascii, Format::Pcd, "");
+
+    let ply = |fmt: &str, n: &str, body: &[u8]| {
+        let mut v = format!(
+            "ply\nformat {fmt} 1.0\nelement vertex {n}\nproperty float x\nproperty float y\n\
+             property float z\nend_header\n"
+        )
+        .into_bytes();
+        v.extend_from_slice(body);
+        v
+    };
+    refused(
+        "ply binary count",
+        &ply("binary_little_endian", "4000000000", &[0u8; 24]),
+        Format::Ply,
+        "",
+    );
+    refused(
+        "ply ascii count",
+        &ply("ascii", "4000000000", b"1 2 3\n4 5 6\n"),
+        Format::Ply,
+        "",
+    );
+    // A list property whose u32 length prefix claims 4 G entries.
+    let mut list = b"ply\nformat binary_little_endian 1.0\nelement vertex 2\nproperty float x\n\
+property float y\nproperty float z\nproperty list uint float extra\nend_header\n"
+        .to_vec();
+    list.extend_from_slice(&[0u8; 12]);
+    list.extend_from_slice(&u32::MAX.to_le_bytes());
+    list.extend_from_slice(&[0u8; 8]);
+    refused("ply list length", &list, Format::Ply, "");
+
+    // XYZ has no header; a single line as long as the file with no newline must not
+    // cost more than the line.
+    let mut xyz = b"1 2 3\n".to_vec();
+    xyz.extend(std::iter::repeat_n(b'9', 1 << 20));
+    let (r, peak) = read_measured(&xyz, Format::Xyz);
+    eprintln!("xyz long line: {r:?}, peak heap {peak}");
+    assert!(peak <= bound_bytes(xyz.len()), "xyz: peak heap {peak}");
+}
