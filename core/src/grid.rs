@@ -262,6 +262,15 @@ impl<S: CellStorage> Grid<S> {
         self.cells.cells().get(self.physical_index(col, row))
     }
 
+    /// The accumulator of logical cell `(col, row)`, mutably: how a front end puts back
+    /// cells it saved (a Python pickle restores each cell from
+    /// [`crate::Welford::from_parts`]).
+    pub fn accumulator_mut(&mut self, col: u32, row: u32) -> Option<&mut S::Cell> {
+        self.geometry.index(col, row)?;
+        let i = self.physical_index(col, row);
+        self.cells.cells_mut().get_mut(i)
+    }
+
     /// Adds points given in the sensor frame; the core of every ingest form.
     ///
     /// Each point is transformed by `pose ∘ extrinsics`; non-finite points, points

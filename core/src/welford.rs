@@ -448,6 +448,51 @@ impl Accumulator for Welford64 {
     }
 }
 
+/// A cell's stored state as plain numbers, for front ends that move cells between
+/// processes (Python pickles, Dask partial grids): `count`, `shift_m` (the first
+/// sample, the shift every value is taken relative to), `mean_rel_m` (the mean relative
+/// to the shift) and `m2_m2` (Σ (x − mean)²). [`Welford::from_parts`] and
+/// [`Welford64::from_parts`] rebuild exactly the accumulator that gave them.
+macro_rules! welford_parts {
+    ($name:ident, $float:ty) => {
+        impl $name {
+            /// The stored state `(count, shift_m, mean_rel_m, m2_m2)`; see
+            /// [`Self::from_parts`].
+            pub const fn parts(&self) -> (u32, $float, $float, $float) {
+                (self.count, self.shift_m, self.mean_rel_m, self.m2_m2)
+            }
+
+            /// Rebuilds an accumulator from [`Self::parts`], bit for bit. `None` for parts
+            /// no sequence of pushes and merges can produce — a non-finite value, a
+            /// negative M2, or a count of 0 with any other field non-zero — so that state
+            /// read from a file or the network cannot turn into a NaN roughness.
+            pub fn from_parts(
+                count: u32,
+                shift_m: $float,
+                mean_rel_m: $float,
+                m2_m2: $float,
+            ) -> Option<Self> {
+                let finite = shift_m.is_finite() && mean_rel_m.is_finite() && m2_m2.is_finite();
+                if !finite || m2_m2 < 0.0 {
+                    return None;
+                }
+                if count == 0 && (shift_m != 0.0 || mean_rel_m != 0.0 || m2_m2 != 0.0) {
+                    return None;
+                }
+                Some(Self {
+                    count,
+                    shift_m,
+                    mean_rel_m,
+                    m2_m2,
+                })
+            }
+        }
+    };
+}
+
+welford_parts!(Welford, f32);
+welford_parts!(Welford64, f64);
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -600,5 +645,43 @@ mod tests {
         assert_eq!(a.count(), all.count());
         assert!((a.std().unwrap() - all.std().unwrap()).abs() < 1e-12);
         assert!((a.mean().unwrap() - all.mean().unwrap()).abs() < 1e-12);
+    }
+}
+
+#[cfg(test)]
+mod parts_tests {
+    use super::*;
+
+    #[test]
+    fn parts_round_trip_bit_for_bit() {
+        let mut w = Welford::new();
+        let mut w64 = Welford64::EMPTY;
+        for i in 0..57 {
+            w.push(812.25 + 0.01 * (i % 5) as f32);
+            w64.push(5_274_357.5 + 0.001 * f64::from(i % 7));
+        }
+        let (n, s, m, m2) = w.parts();
+        assert_eq!(n, 57);
+        assert_eq!(s, 812.25);
+        assert_eq!(Welford::from_parts(n, s, m, m2), Some(w));
+        let (n, s, m, m2) = w64.parts();
+        let back = Welford64::from_parts(n, s, m, m2).unwrap();
+        assert_eq!(back, w64);
+        assert_eq!(back.std(), w64.std());
+        assert_eq!(Welford::from_parts(0, 0.0, 0.0, 0.0), Some(Welford::EMPTY));
+    }
+
+    #[test]
+    fn impossible_parts_are_refused() {
+        assert_eq!(Welford::from_parts(3, f32::NAN, 0.0, 0.0), None);
+        assert_eq!(Welford::from_parts(3, 1.0, f32::INFINITY, 0.0), None);
+        assert_eq!(Welford::from_parts(3, 1.0, 0.0, -1e-3), None);
+        assert_eq!(Welford::from_parts(0, 1.0, 0.0, 0.0), None);
+        assert_eq!(Welford64::from_parts(2, 1.0, 0.0, f64::NAN), None);
+        assert_eq!(Welford64::from_parts(0, 0.0, 0.0, 2.0), None);
+        assert_eq!(
+            Welford64::from_parts(9, 0.0, 0.5, -0.0),
+            Welford64::from_parts(9, 0.0, 0.5, 0.0)
+        );
     }
 }

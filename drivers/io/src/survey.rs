@@ -862,6 +862,350 @@ fn run<A: SurveyCell>(
     })
 }
 
+// ---------------------------------------------------------------------------------
+// Survey grids that travel: a partial grid filled from one file (one tile of a survey)
+// is sent to another process or machine (Python pickles, Dask) and merged there.
+
+impl<A: SurveyCell> SurveyGrid<A> {
+    /// Streams every point of `source` into this grid, on `threads` workers (1 = the
+    /// calling thread), exactly as [`map_source`] bins them: a tile of a survey read this
+    /// way and merged with its neighbours gives the map of the whole survey.
+    /// `progress(done, total)` is called after each chunk, in the reader's units.
+    /// Points the reader's class filter dropped are `source.filtered()`.
+    pub fn ingest_source(
+        &mut self,
+        source: &mut dyn PointSource,
+        threads: usize,
+        progress: &mut dyn FnMut(u64, u64),
+    ) -> Result<(), MapError> {
+        if let Some([lo, hi]) = source.info().header_extent_m {
+            self.geometry.check_extent([lo[0], lo[1]], [hi[0], hi[1]])?;
+        }
+        let chunk = preferred_chunk_points(source.format());
+        let mut more = true;
+        let filled = run::<A>(
+            source,
+            self.geometry,
+            Vec::new(),
+            &mut more,
+            chunk,
+            threads.max(1),
+            progress,
+        )?;
+        self.merge(&filled)
+    }
+}
+
+/// The first bytes of [`SurveyGrid::to_bytes`].
+const GRID_MAGIC: &[u8; 8] = b"RISURVEY";
+/// Bumped whenever the layout below changes; older layouts are refused, not guessed.
+const GRID_FORMAT_VERSION: u32 = 1;
+/// The cell type tag: 1 = [`Welford64`].
+const GRID_CELL_WELFORD64: u32 = 1;
+/// A decoded grid may allow at most this many cells (16 G cells, 512 GiB of them): a
+/// corrupt limit must not let a corrupt extent allocate without bound.
+const DECODE_MAX_CELLS: u64 = 1 << 34;
+/// A decoded grid's tile directory may span at most this many tiles (64 MiB of slots).
+/// The default cell limit keeps a real grid's under a million.
+const DECODE_MAX_TILE_SPAN: u64 = 1 << 24;
+/// Bytes of one stored cell: local index u16, count u32, shift, mean, M2 as f64.
+const STORED_CELL_BYTES: usize = 2 + 4 + 3 * 8;
+
+/// Why [`SurveyGrid::from_bytes`] refused its input (nothing was built).
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("not a valid survey grid: {0}")]
+pub struct GridDecodeError(String);
+
+fn decode_error(what: impl Into<String>) -> GridDecodeError {
+    GridDecodeError(what.into())
+}
+
+/// Reads little-endian fields off the front of a byte slice; every read is checked.
+struct Fields<'a>(&'a [u8]);
+
+impl Fields<'_> {
+    fn take<const N: usize>(&mut self, what: &str) -> Result<[u8; N], GridDecodeError> {
+        let Some((head, rest)) = self.0.split_first_chunk::<N>() else {
+            return Err(decode_error(format!("truncated at {what}")));
+        };
+        self.0 = rest;
+        Ok(*head)
+    }
+    fn u8(&mut self, what: &str) -> Result<u8, GridDecodeError> {
+        Ok(self.take::<1>(what)?[0])
+    }
+    fn u16(&mut self, what: &str) -> Result<u16, GridDecodeError> {
+        self.take(what).map(u16::from_le_bytes)
+    }
+    fn u32(&mut self, what: &str) -> Result<u32, GridDecodeError> {
+        self.take(what).map(u32::from_le_bytes)
+    }
+    fn u64(&mut self, what: &str) -> Result<u64, GridDecodeError> {
+        self.take(what).map(u64::from_le_bytes)
+    }
+    fn i64(&mut self, what: &str) -> Result<i64, GridDecodeError> {
+        self.take(what).map(i64::from_le_bytes)
+    }
+    fn f64(&mut self, what: &str) -> Result<f64, GridDecodeError> {
+        self.take(what).map(f64::from_le_bytes)
+    }
+    fn flag(&mut self, what: &str) -> Result<bool, GridDecodeError> {
+        match self.u8(what)? {
+            0 => Ok(false),
+            1 => Ok(true),
+            b => Err(decode_error(format!("{what} flag is {b}, not 0 or 1"))),
+        }
+    }
+}
+
+impl SurveyGrid<Welford64> {
+    /// The grid as bytes — geometry, counts and every non-empty cell, bit for bit — for
+    /// [`SurveyGrid::from_bytes`] in another process. Little-endian, versioned
+    /// (`RISURVEY`, layout 1). Memory is proportional to the non-empty cells.
+    pub fn to_bytes(&self) -> Vec<u8> {
+        let g = &self.geometry;
+        let mut out = Vec::new();
+        out.extend_from_slice(GRID_MAGIC);
+        out.extend_from_slice(&GRID_FORMAT_VERSION.to_le_bytes());
+        out.extend_from_slice(&GRID_CELL_WELFORD64.to_le_bytes());
+        for v in [
+            g.cell_size_m(),
+            g.z_origin_m,
+            g.z_range_m[0],
+            g.z_range_m[1],
+        ] {
+            out.extend_from_slice(&v.to_le_bytes());
+        }
+        match g.window {
+            None => out.push(0),
+            Some(w) => {
+                out.push(1);
+                for v in w.bounds_m {
+                    out.extend_from_slice(&v.to_le_bytes());
+                }
+            }
+        }
+        out.extend_from_slice(&g.max_cells.to_le_bytes());
+        let c = &self.counts;
+        for v in [
+            c.points_in,
+            c.non_finite,
+            c.elevation_out_of_range,
+            c.outside_bounds,
+            c.cell_full,
+            c.accepted,
+        ] {
+            out.extend_from_slice(&v.to_le_bytes());
+        }
+        match self.bbox {
+            None => out.push(0),
+            Some(b) => {
+                out.push(1);
+                for v in b {
+                    out.extend_from_slice(&v.to_le_bytes());
+                }
+            }
+        }
+        let tiles: Vec<&Tile<Welford64>> = self
+            .tiles
+            .iter()
+            .filter(|t| t.cells.iter().any(|c| c.count() > 0))
+            .collect();
+        out.extend_from_slice(&(tiles.len() as u32).to_le_bytes());
+        for tile in tiles {
+            out.extend_from_slice(&tile.key[0].to_le_bytes());
+            out.extend_from_slice(&tile.key[1].to_le_bytes());
+            let filled = tile.cells.iter().filter(|c| c.count() > 0).count();
+            out.extend_from_slice(&(filled as u32).to_le_bytes());
+            for (local, cell) in tile.cells.iter().enumerate() {
+                if cell.count() == 0 {
+                    continue;
+                }
+                let (n, shift_m, mean_rel_m, m2_m2) = cell.parts();
+                out.extend_from_slice(&(local as u16).to_le_bytes());
+                out.extend_from_slice(&n.to_le_bytes());
+                for v in [shift_m, mean_rel_m, m2_m2] {
+                    out.extend_from_slice(&v.to_le_bytes());
+                }
+            }
+        }
+        out
+    }
+
+    /// Rebuilds a grid from [`SurveyGrid::to_bytes`]. Everything is checked before it is
+    /// trusted — the geometry as [`SurveyGeometry::new`] checks it, every cell as
+    /// [`Welford64::from_parts`] does, cells inside the window and the extent, no cell
+    /// twice, counts that add up, nothing after the end — so corrupt or hostile bytes
+    /// give an error, never a panic or an allocation they size.
+    pub fn from_bytes(bytes: &[u8]) -> Result<Self, GridDecodeError> {
+        let mut f = Fields(bytes);
+        if &f.take::<8>("the signature")? != GRID_MAGIC {
+            return Err(decode_error("wrong signature (expected RISURVEY)"));
+        }
+        let version = f.u32("the version")?;
+        if version != GRID_FORMAT_VERSION {
+            return Err(decode_error(format!(
+                "layout version {version}, this build reads {GRID_FORMAT_VERSION}"
+            )));
+        }
+        let kind = f.u32("the cell type")?;
+        if kind != GRID_CELL_WELFORD64 {
+            return Err(decode_error(format!(
+                "cell type {kind} (expected 1, Welford64)"
+            )));
+        }
+        let cell_size_m = f.f64("the cell size")?;
+        let z_origin_m = f.f64("the elevation origin")?;
+        let z_range_m = [f.f64("the elevation range")?, f.f64("the elevation range")?];
+        let bounds_m = if f.flag("the window")? {
+            let mut b = [0.0; 4];
+            for v in &mut b {
+                *v = f.f64("the window")?;
+            }
+            Some(b)
+        } else {
+            None
+        };
+        let max_cells = f.u64("the cell limit")?;
+        if max_cells > DECODE_MAX_CELLS {
+            return Err(decode_error(format!(
+                "cell limit {max_cells} is above {DECODE_MAX_CELLS}"
+            )));
+        }
+        let geometry = SurveyGeometry::new(cell_size_m, z_origin_m, z_range_m, bounds_m, max_cells)
+            .map_err(|e| decode_error(e.to_string()))?;
+        let mut c = SurveyCounts::default();
+        for v in [
+            &mut c.points_in,
+            &mut c.non_finite,
+            &mut c.elevation_out_of_range,
+            &mut c.outside_bounds,
+            &mut c.cell_full,
+            &mut c.accepted,
+        ] {
+            *v = f.u64("the counts")?;
+        }
+        let rejected_and_accepted = [
+            c.non_finite,
+            c.elevation_out_of_range,
+            c.outside_bounds,
+            c.cell_full,
+            c.accepted,
+        ]
+        .iter()
+        .try_fold(0_u64, |sum, v| sum.checked_add(*v));
+        if rejected_and_accepted != Some(c.points_in) {
+            return Err(decode_error("point counts do not add up to points_in"));
+        }
+        let bbox = if f.flag("the extent")? {
+            let mut b = [0_i64; 4];
+            for v in &mut b {
+                *v = f.i64("the extent")?;
+            }
+            if b[0] > b[2] || b[1] > b[3] {
+                return Err(decode_error("extent has its minimum above its maximum"));
+            }
+            geometry
+                .check_size(b[0], b[1], b[2], b[3])
+                .map_err(|e| decode_error(e.to_string()))?;
+            if let Some(w) = geometry.window {
+                let c = w.cells;
+                if b[0] < c[0] || b[1] < c[1] || b[2] >= c[2] || b[3] >= c[3] {
+                    return Err(decode_error("extent reaches outside the window"));
+                }
+            }
+            Some(b)
+        } else {
+            None
+        };
+        let n_tiles = f.u32("the tile count")?;
+        let mut grid = SurveyGrid::<Welford64>::new(geometry);
+        grid.counts = c;
+        grid.bbox = bbox;
+        let mut cells_total = 0_u64;
+        if n_tiles > 0 {
+            let Some([x0, y0, x1, y1]) = bbox else {
+                return Err(decode_error("cells without an extent"));
+            };
+            let span = (x1.div_euclid(TILE) - x0.div_euclid(TILE) + 1) as u64
+                * (y1.div_euclid(TILE) - y0.div_euclid(TILE) + 1) as u64;
+            if span > DECODE_MAX_TILE_SPAN {
+                return Err(decode_error(format!(
+                    "extent spans {span} tiles, more than {DECODE_MAX_TILE_SPAN}"
+                )));
+            }
+        }
+        for _ in 0..n_tiles {
+            let key = [f.i64("a tile key")?, f.i64("a tile key")?];
+            let filled = f.u32("a tile's cell count")? as usize;
+            if filled == 0 || filled > TILE_CELLS {
+                return Err(decode_error(format!(
+                    "a tile holds {filled} cells (1 to {TILE_CELLS})"
+                )));
+            }
+            if f.0.len() < filled * STORED_CELL_BYTES {
+                return Err(decode_error("truncated in a tile's cells"));
+            }
+            let Some([x0, y0, x1, y1]) = grid.bbox else {
+                return Err(decode_error("cells without an extent"));
+            };
+            let key_ok = (x0.div_euclid(TILE)..=x1.div_euclid(TILE)).contains(&key[0])
+                && (y0.div_euclid(TILE)..=y1.div_euclid(TILE)).contains(&key[1]);
+            if !key_ok || grid.index.get(key).is_some() {
+                return Err(decode_error(format!(
+                    "tile {key:?} is outside the extent or given twice"
+                )));
+            }
+            let t = grid
+                .tile_index(key, None)
+                .map_err(|e| decode_error(e.to_string()))?;
+            let mut previous: Option<u16> = None;
+            for _ in 0..filled {
+                let local = f.u16("a cell index")?;
+                if usize::from(local) >= TILE_CELLS || previous.is_some_and(|p| p >= local) {
+                    return Err(decode_error(format!(
+                        "cell index {local} out of range or out of order"
+                    )));
+                }
+                previous = Some(local);
+                let n = f.u32("a cell count")?;
+                let parts = [f.f64("a cell")?, f.f64("a cell")?, f.f64("a cell")?];
+                let cell = Welford64::from_parts(n, parts[0], parts[1], parts[2])
+                    .filter(|c| c.count() > 0)
+                    .ok_or_else(|| {
+                        decode_error(format!("cell {local} of tile {key:?} is invalid"))
+                    })?;
+                let kx = key[0] * TILE + i64::from(local) % TILE;
+                let ky = key[1] * TILE + i64::from(local) / TILE;
+                if kx < x0 || kx > x1 || ky < y0 || ky > y1 {
+                    return Err(decode_error(format!(
+                        "cell ({kx}, {ky}) is outside the extent"
+                    )));
+                }
+                cells_total += u64::from(n);
+                if let Some(slot) = grid
+                    .tiles
+                    .get_mut(t)
+                    .and_then(|tile| tile.cells.get_mut(usize::from(local)))
+                {
+                    *slot = cell;
+                }
+            }
+        }
+        if !f.0.is_empty() {
+            return Err(decode_error(format!("{} bytes after the end", f.0.len())));
+        }
+        if cells_total != grid.counts.accepted {
+            return Err(decode_error(format!(
+                "cells hold {cells_total} points, the counts say {} accepted",
+                grid.counts.accepted
+            )));
+        }
+        grid.last = None;
+        Ok(grid)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
