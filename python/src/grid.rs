@@ -1,0 +1,850 @@
+//! `ri.Grid`: the vehicle grid of `ri-core` (f32 cells, map frame) over a Rust `Vec`,
+//! mirroring the wasm `RoughnessGrid` with Python conventions.
+
+use numpy::ndarray::{Array2, ArrayView2};
+use numpy::{
+    AllowTypeChange, IntoPyArray, PyArray2, PyArrayLike2, PyArrayMethods, PyUntypedArray,
+    PyUntypedArrayMethods,
+};
+use pyo3::exceptions::{PyIndexError, PyTypeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::PyBytes;
+use ri_core::{
+    CellState, CellStorage, Config, ConfigError, Extrinsics, FrameError, Grid, IngestStats, Pose,
+    ReadoutError, Welford,
+};
+
+/// Largest `cols` or `rows`.
+const MAX_SIDE: u32 = 1 << 20;
+/// Largest `cols × rows`: 64 Mi cells are 1 GiB of accumulators. Survey-sized maps
+/// belong in `ri.SurveyGrid` (sparse tiles, f64 cells).
+const MAX_CELLS: u64 = 1 << 26;
+/// Probability of the step-height band and confidence of the RI bound by default.
+const BAND_95: f32 = 0.95;
+
+/// The cells of a runtime-sized grid, owned by Rust.
+#[derive(Clone, Debug)]
+pub struct Cells(Vec<Welford>);
+
+impl CellStorage for Cells {
+    type Cell = Welford;
+    fn cells(&self) -> &[Welford] {
+        &self.0
+    }
+    fn cells_mut(&mut self) -> &mut [Welford] {
+        &mut self.0
+    }
+}
+
+/// A roughness grid over the vehicle's map frame: `cols × rows` square cells, each
+/// holding the streaming statistics (count, mean, σ) of the elevations that fell in it.
+///
+/// Row `r`, column `c` covers map x ∈ [origin_x + c·s, origin_x + (c+1)·s) and
+/// y ∈ [origin_y + r·s, …); every read-out is a numpy array shaped `(rows, cols)`.
+#[pyclass(module = "ri", name = "Grid")]
+#[derive(Clone)]
+pub struct PyGrid {
+    grid: Grid<Cells>,
+}
+
+/// What happened to the points of one `ingest` call.
+/// `points_in = non_finite + out_of_grid + cell_full + accepted`.
+#[pyclass(module = "ri", name = "IngestStats", frozen, get_all, eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct PyIngestStats {
+    /// Points offered.
+    pub points_in: u64,
+    /// Points with a NaN or infinite coordinate.
+    pub non_finite: u64,
+    /// Points outside the grid, or more than 10 km above or below the map origin.
+    pub out_of_grid: u64,
+    /// Points that met a cell already holding 2³² − 1 points.
+    pub cell_full: u64,
+    /// Points added to a cell.
+    pub accepted: u64,
+}
+
+impl From<IngestStats> for PyIngestStats {
+    fn from(s: IngestStats) -> Self {
+        PyIngestStats {
+            points_in: s.points_in,
+            non_finite: s.non_finite,
+            out_of_grid: s.out_of_grid,
+            cell_full: s.cell_full,
+            accepted: s.accepted,
+        }
+    }
+}
+
+#[pymethods]
+impl PyIngestStats {
+    fn __repr__(&self) -> String {
+        format!(
+            "IngestStats(points_in={}, non_finite={}, out_of_grid={}, cell_full={}, accepted={})",
+            self.points_in, self.non_finite, self.out_of_grid, self.cell_full, self.accepted
+        )
+    }
+}
+
+/// One cell, from `Grid.cell(col, row)`. `ri`, `mean_m`, `std_m`, `step_height_m` and
+/// `ri_upper_95` are `None` unless the cell is valid.
+#[pyclass(module = "ri", name = "Cell", frozen, get_all)]
+#[derive(Clone, Debug)]
+pub struct PyCell {
+    /// Column (map x).
+    pub col: u32,
+    /// Row (map y).
+    pub row: u32,
+    /// "empty", "too_few" (fewer than `min_points`: invalid, never a number) or "valid".
+    pub state: &'static str,
+    /// Points in the cell.
+    pub n: u32,
+    /// Roughness index σ / h.
+    pub ri: Option<f32>,
+    /// Mean elevation (map z, m).
+    pub mean_m: Option<f32>,
+    /// Sample standard deviation of elevation (n − 1, m).
+    pub std_m: Option<f32>,
+    /// Probabilistic maximum step height: the central 95 % band of elevations, 3.92 σ (m).
+    pub step_height_m: Option<f32>,
+    /// Upper 95 % confidence bound on the RI (χ² distribution of σ² with n − 1 dof).
+    pub ri_upper_95: Option<f32>,
+}
+
+#[pymethods]
+impl PyCell {
+    fn __repr__(&self) -> String {
+        let f = py_opt;
+        format!(
+            "Cell(col={}, row={}, state={:?}, n={}, ri={}, mean_m={}, std_m={})",
+            self.col,
+            self.row,
+            self.state,
+            self.n,
+            f(self.ri),
+            f(self.mean_m),
+            f(self.std_m)
+        )
+    }
+}
+
+/// An optional number as Python prints it.
+fn py_opt(v: Option<f32>) -> String {
+    v.map_or_else(|| "None".to_owned(), |v| format!("{v}"))
+}
+
+/// Counts over the whole grid, from `Grid.summary()`.
+#[pyclass(module = "ri", name = "Summary", frozen, get_all)]
+#[derive(Clone, Debug)]
+pub struct PySummary {
+    /// Cells with no point.
+    pub empty: u32,
+    /// Cells with fewer than `min_points` points.
+    pub too_few: u32,
+    /// Valid cells.
+    pub valid: u32,
+    /// Largest RI of a valid cell; `None` if there is none.
+    pub max_ri: Option<f32>,
+    /// Mean RI over valid cells; `None` if there is none.
+    pub mean_ri: Option<f32>,
+}
+
+#[pymethods]
+impl PySummary {
+    fn __repr__(&self) -> String {
+        format!(
+            "Summary(empty={}, too_few={}, valid={}, max_ri={}, mean_ri={})",
+            self.empty,
+            self.too_few,
+            self.valid,
+            py_opt(self.max_ri),
+            py_opt(self.mean_ri)
+        )
+    }
+}
+
+fn config_error(e: ConfigError, cell_size: f64, clearance: f64, min_points: i64) -> PyErr {
+    PyValueError::new_err(match e {
+        ConfigError::CellSize => format!(
+            "cell_size must be a number of metres in [{}, {}], got {cell_size}",
+            Config::MIN_CELL_SIZE_M,
+            Config::MAX_CELL_SIZE_M
+        ),
+        ConfigError::Clearance => format!(
+            "clearance must be a number of metres in [{}, {}], got {clearance}",
+            Config::MIN_CLEARANCE_M,
+            Config::MAX_CLEARANCE_M
+        ),
+        ConfigError::MinPoints => format!("min_points must be an integer >= 2, got {min_points}"),
+        ConfigError::Origin => {
+            "origin must be two finite numbers (metres) and the grid's far edge must fit f32"
+                .to_owned()
+        }
+        other => other.message().to_owned(),
+    })
+}
+
+fn frame_error(method: &str, e: FrameError) -> PyErr {
+    PyValueError::new_err(format!("{method}: {e}"))
+}
+
+/// A length in metres as the f32 the core keeps; the error names the argument.
+fn metres_f32(name: &str, v: f64) -> PyResult<f32> {
+    let f = v as f32;
+    if f.is_finite() {
+        Ok(f)
+    } else {
+        Err(PyValueError::new_err(format!(
+            "{name} must be a finite number of metres, got {v}"
+        )))
+    }
+}
+
+fn min_points_u32(v: i64) -> PyResult<u32> {
+    u32::try_from(v).ok().filter(|n| *n >= 2).ok_or_else(|| {
+        PyValueError::new_err(format!("min_points must be an integer >= 2, got {v}"))
+    })
+}
+
+fn probability(name: &str, p: f64) -> PyResult<f32> {
+    if p > 0.0 && p < 1.0 {
+        Ok(p as f32)
+    } else {
+        Err(PyValueError::new_err(format!(
+            "{name} must be a number in (0, 1), e.g. 0.95, got {p}"
+        )))
+    }
+}
+
+/// A 4 × 4 rigid transform from anything numpy reads as one, row-major (`m[row, col]`,
+/// translation in the last column).
+fn matrix4(method: &str, m: &PyArrayLike2<'_, f64, AllowTypeChange>) -> PyResult<[f32; 16]> {
+    let view = m.as_array();
+    if view.shape() != [4, 4] {
+        return Err(PyValueError::new_err(format!(
+            "{method}: matrix must have shape (4, 4), got {:?}",
+            view.shape()
+        )));
+    }
+    let mut out = [0.0_f32; 16];
+    for ((r, c), v) in view.indexed_iter() {
+        out[4 * r + c] = *v as f32;
+    }
+    Ok(out)
+}
+
+fn affine_to_array<'py>(py: Python<'py>, a: &ri_core::glam::Affine3A) -> Bound<'py, PyArray2<f64>> {
+    let c = a.to_cols_array();
+    let m = [
+        [c[0], c[3], c[6], c[9]],
+        [c[1], c[4], c[7], c[10]],
+        [c[2], c[5], c[8], c[11]],
+        [0.0, 0.0, 0.0, 1.0],
+    ];
+    Array2::from_shape_fn((4, 4), |(r, k)| f64::from(m[r][k])).into_pyarray(py)
+}
+
+fn row_major(a: &ri_core::glam::Affine3A) -> [f32; 16] {
+    let c = a.to_cols_array();
+    [
+        c[0], c[3], c[6], c[9], c[1], c[4], c[7], c[10], c[2], c[5], c[8], c[11], 0.0, 0.0, 0.0,
+        1.0,
+    ]
+}
+
+/// Feeds an `(N, 3)` view to the core without copying it: the C-contiguous and the
+/// Fortran (column-major) layouts as slices, anything else through its strides.
+fn ingest_view<T: Copy>(
+    grid: &mut Grid<Cells>,
+    v: ArrayView2<'_, T>,
+    to_f32: impl Fn(T) -> f32,
+) -> IngestStats {
+    if let Some(s) = v.as_slice() {
+        return grid.ingest_points(
+            s.chunks_exact(3)
+                .map(|p| [to_f32(p[0]), to_f32(p[1]), to_f32(p[2])]),
+        );
+    }
+    let (x, y, z) = (v.column(0), v.column(1), v.column(2));
+    if let (Some(x), Some(y), Some(z)) = (x.as_slice(), y.as_slice(), z.as_slice()) {
+        return grid.ingest_points(
+            x.iter()
+                .zip(y)
+                .zip(z)
+                .map(|((x, y), z)| [to_f32(*x), to_f32(*y), to_f32(*z)]),
+        );
+    }
+    grid.ingest_points(
+        v.rows()
+            .into_iter()
+            .map(|p| [to_f32(p[0]), to_f32(p[1]), to_f32(p[2])]),
+    )
+}
+
+/// Checks that `points` is a numpy array shaped (N, 3) and returns its dtype's name.
+pub(crate) fn points_array<'a, 'py>(
+    points: &'a Bound<'py, PyAny>,
+) -> PyResult<&'a Bound<'py, PyUntypedArray>> {
+    let Ok(arr) = points.cast::<PyUntypedArray>() else {
+        let type_name = points
+            .get_type()
+            .name()
+            .map_or_else(|_| "?".to_owned(), |n| n.to_string());
+        return Err(PyTypeError::new_err(format!(
+            "points must be a numpy array of shape (N, 3), float32 or float64, got {type_name} \
+             (use numpy.asarray(points, dtype=numpy.float32))"
+        )));
+    };
+    let shape = arr.shape();
+    if shape.len() != 2 || shape[1] != 3 {
+        return Err(PyValueError::new_err(format!(
+            "points must have shape (N, 3), got ({})",
+            shape
+                .iter()
+                .map(|d| d.to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
+                + if shape.len() == 1 { "," } else { "" }
+        )));
+    }
+    Ok(arr)
+}
+
+pub(crate) fn dtype_error(arr: &Bound<'_, PyUntypedArray>) -> PyErr {
+    let dtype = arr
+        .dtype()
+        .str()
+        .map_or_else(|_| "?".to_owned(), |s| s.to_string());
+    PyTypeError::new_err(format!(
+        "points must be float32 or float64 in native byte order, got dtype {dtype} \
+         (use points.astype(numpy.float32))"
+    ))
+}
+
+const STATE_MAGIC: &[u8; 8] = b"RIGRID\0\0";
+const STATE_VERSION: u32 = 1;
+/// Bytes before the cells: magic, version, cols, rows, cell size, clearance,
+/// min_points, origin (2), extrinsics (16), pose (16).
+const STATE_HEADER_BYTES: usize = 8 + 4 * (1 + 2 + 3 + 2 + 16 + 16);
+
+impl PyGrid {
+    fn cell_count(&self) -> usize {
+        self.grid.geometry().cell_count()
+    }
+
+    fn shape(&self) -> (usize, usize) {
+        let g = self.grid.geometry();
+        (g.rows() as usize, g.cols() as usize)
+    }
+
+    fn layer<'py, T: numpy::Element + Copy>(
+        &self,
+        py: Python<'py>,
+        fill: T,
+        write: impl Fn(&Grid<Cells>, &mut [T]) -> Result<usize, ReadoutError>,
+    ) -> PyResult<Bound<'py, PyArray2<T>>> {
+        let mut out = vec![fill; self.cell_count()];
+        write(&self.grid, &mut out).map_err(|e| PyValueError::new_err(e.to_string()))?;
+        let a = Array2::from_shape_vec(self.shape(), out)
+            .map_err(|e| PyValueError::new_err(e.to_string()))?;
+        Ok(a.into_pyarray(py))
+    }
+
+    fn check_cell(&self, col: i64, row: i64) -> PyResult<(u32, u32)> {
+        let g = self.grid.geometry();
+        match (u32::try_from(col), u32::try_from(row)) {
+            (Ok(c), Ok(r)) if c < g.cols() && r < g.rows() => Ok((c, r)),
+            _ => Err(PyIndexError::new_err(format!(
+                "cell ({col}, {row}) is outside the grid: col in [0, {}), row in [0, {})",
+                g.cols(),
+                g.rows()
+            ))),
+        }
+    }
+
+    fn set_config(&mut self, config: Config) -> PyResult<()> {
+        let c = config;
+        self.grid.set_config(config).map_err(|e| {
+            config_error(
+                e,
+                f64::from(c.cell_size_m),
+                f64::from(c.clearance_m),
+                i64::from(c.min_points),
+            )
+        })
+    }
+
+    fn to_state(&self) -> Vec<u8> {
+        let g = self.grid.geometry();
+        let c = self.grid.config();
+        let mut out = Vec::with_capacity(STATE_HEADER_BYTES + 16 * self.cell_count());
+        out.extend_from_slice(STATE_MAGIC);
+        out.extend_from_slice(&STATE_VERSION.to_le_bytes());
+        out.extend_from_slice(&g.cols().to_le_bytes());
+        out.extend_from_slice(&g.rows().to_le_bytes());
+        out.extend_from_slice(&c.cell_size_m.to_le_bytes());
+        out.extend_from_slice(&c.clearance_m.to_le_bytes());
+        out.extend_from_slice(&c.min_points.to_le_bytes());
+        for v in g.origin_m() {
+            out.extend_from_slice(&v.to_le_bytes());
+        }
+        for v in row_major(self.grid.extrinsics().affine())
+            .into_iter()
+            .chain(row_major(self.grid.pose().affine()))
+        {
+            out.extend_from_slice(&v.to_le_bytes());
+        }
+        for row in 0..g.rows() {
+            for col in 0..g.cols() {
+                let (n, shift, mean, m2) = self
+                    .grid
+                    .accumulator(col, row)
+                    .map_or((0, 0.0, 0.0, 0.0), Welford::parts);
+                out.extend_from_slice(&n.to_le_bytes());
+                for v in [shift, mean, m2] {
+                    out.extend_from_slice(&v.to_le_bytes());
+                }
+            }
+        }
+        out
+    }
+
+    fn from_state(bytes: &[u8]) -> Result<Self, String> {
+        let mut words = bytes
+            .get(8..)
+            .ok_or("truncated")?
+            .chunks_exact(4)
+            .map(|w| [w[0], w[1], w[2], w[3]]);
+        if bytes.get(..8) != Some(&STATE_MAGIC[..]) {
+            return Err("wrong signature (expected RIGRID)".into());
+        }
+        let mut u32_ = || words.next().map(u32::from_le_bytes).ok_or("truncated");
+        let version = u32_()?;
+        if version != STATE_VERSION {
+            return Err(format!(
+                "layout version {version}, this build reads {STATE_VERSION}"
+            ));
+        }
+        let cols = u32_()?;
+        let rows = u32_()?;
+        let cell_size_m = f32::from_bits(u32_()?);
+        let clearance_m = f32::from_bits(u32_()?);
+        let min_points = u32_()?;
+        let origin_m = [f32::from_bits(u32_()?), f32::from_bits(u32_()?)];
+        let mut frames = [0.0_f32; 32];
+        for v in &mut frames {
+            *v = f32::from_bits(u32_()?);
+        }
+        let cells = u64::from(cols) * u64::from(rows);
+        if cols == 0 || rows == 0 || cols > MAX_SIDE || rows > MAX_SIDE || cells > MAX_CELLS {
+            return Err(format!("grid of {cols} × {rows} cells is out of range"));
+        }
+        let expected = STATE_HEADER_BYTES + 16 * cells as usize;
+        if bytes.len() != expected {
+            return Err(format!(
+                "{} bytes for {cols} × {rows} cells, expected {expected}",
+                bytes.len()
+            ));
+        }
+        let config = Config {
+            cell_size_m,
+            clearance_m,
+            min_points,
+        };
+        let mut grid = Grid::with_storage(
+            Cells(vec![Welford::EMPTY; cells as usize]),
+            cols,
+            rows,
+            config,
+            origin_m,
+        )
+        .map_err(|e| e.message().to_owned())?;
+        let mut m = [0.0_f32; 16];
+        m.copy_from_slice(&frames[..16]);
+        grid.set_extrinsics(Extrinsics::from_row_major(&m).map_err(|e| e.to_string())?);
+        m.copy_from_slice(&frames[16..]);
+        grid.set_pose(Pose::from_row_major(&m).map_err(|e| e.to_string())?);
+        for row in 0..rows {
+            for col in 0..cols {
+                let n = u32_()?;
+                let (s, mean, m2) = (
+                    f32::from_bits(u32_()?),
+                    f32::from_bits(u32_()?),
+                    f32::from_bits(u32_()?),
+                );
+                let cell = Welford::from_parts(n, s, mean, m2)
+                    .ok_or_else(|| format!("cell ({col}, {row}) is invalid"))?;
+                if let Some(slot) = grid.accumulator_mut(col, row) {
+                    *slot = cell;
+                }
+            }
+        }
+        Ok(PyGrid { grid })
+    }
+}
+
+#[pymethods]
+impl PyGrid {
+    /// A grid of `cols × rows` cells of `cell_size` metres, cell (0, 0) having its corner
+    /// at map `origin` (default `(0, -rows * cell_size / 2)`: the grid starts at the
+    /// vehicle and is centred on its axis). Identity extrinsics and pose.
+    #[new]
+    #[pyo3(signature = (cols, rows, *, cell_size=0.2, clearance=0.09, min_points=30, origin=None))]
+    fn new(
+        cols: i64,
+        rows: i64,
+        cell_size: f64,
+        clearance: f64,
+        min_points: i64,
+        origin: Option<(f64, f64)>,
+    ) -> PyResult<Self> {
+        let side = |name: &str, v: i64| {
+            u32::try_from(v)
+                .ok()
+                .filter(|n| (1..=MAX_SIDE).contains(n))
+                .ok_or_else(|| {
+                    PyValueError::new_err(format!(
+                        "{name} must be an integer in [1, {MAX_SIDE}], got {v}"
+                    ))
+                })
+        };
+        let (c, r) = (side("cols", cols)?, side("rows", rows)?);
+        if u64::from(c) * u64::from(r) > MAX_CELLS {
+            return Err(PyValueError::new_err(format!(
+                "cols * rows must be at most {MAX_CELLS}, got {cols} * {rows} (use ri.SurveyGrid \
+                 for survey-sized maps)"
+            )));
+        }
+        let config = Config {
+            cell_size_m: metres_f32("cell_size", cell_size)?,
+            clearance_m: metres_f32("clearance", clearance)?,
+            min_points: min_points_u32(min_points)?,
+        };
+        config
+            .validate()
+            .map_err(|e| config_error(e, cell_size, clearance, min_points))?;
+        let origin_m = match origin {
+            Some((x, y)) => [metres_f32("origin[0]", x)?, metres_f32("origin[1]", y)?],
+            None => [0.0, -(r as f32) * config.cell_size_m / 2.0],
+        };
+        let cells = Cells(vec![Welford::EMPTY; c as usize * r as usize]);
+        Grid::with_storage(cells, c, r, config, origin_m)
+            .map(|grid| PyGrid { grid })
+            .map_err(|e| config_error(e, cell_size, clearance, min_points))
+    }
+
+    /// Columns (along map x).
+    #[getter]
+    fn cols(&self) -> u32 {
+        self.grid.geometry().cols()
+    }
+
+    /// Rows (along map y).
+    #[getter]
+    fn rows(&self) -> u32 {
+        self.grid.geometry().rows()
+    }
+
+    /// `(rows, cols)`: the shape of every read-out.
+    #[getter(shape)]
+    fn shape_py(&self) -> (usize, usize) {
+        self.shape()
+    }
+
+    /// Cell edge (m).
+    #[getter]
+    fn cell_size(&self) -> f32 {
+        self.grid.config().cell_size_m
+    }
+
+    /// Ground clearance h (m): RI = σ / h. A read-out setting: changing it keeps the
+    /// points, so sweeping h costs nothing.
+    #[getter]
+    fn clearance(&self) -> f32 {
+        self.grid.config().clearance_m
+    }
+
+    #[setter]
+    fn set_clearance(&mut self, clearance: f64) -> PyResult<()> {
+        let config = Config {
+            clearance_m: metres_f32("clearance", clearance)?,
+            ..*self.grid.config()
+        };
+        self.set_config(config)
+    }
+
+    /// Fewest points in a valid cell (a read-out setting, like the clearance).
+    #[getter]
+    fn min_points(&self) -> u32 {
+        self.grid.config().min_points
+    }
+
+    #[setter]
+    fn set_min_points(&mut self, min_points: i64) -> PyResult<()> {
+        let config = Config {
+            min_points: min_points_u32(min_points)?,
+            ..*self.grid.config()
+        };
+        self.set_config(config)
+    }
+
+    /// Map position `(x, y)` (m) of the corner of cell (0, 0).
+    #[getter]
+    fn origin(&self) -> (f32, f32) {
+        let [x, y] = self.grid.geometry().origin_m();
+        (x, y)
+    }
+
+    /// Sensor → vehicle: the sensor's position (m) and roll, pitch, yaw (rad),
+    /// R = Rz(yaw) · Ry(pitch) · Rx(roll). Positive pitch tilts the sensor's x down.
+    #[pyo3(signature = (x_m=0.0, y_m=0.0, z_m=0.0, roll_rad=0.0, pitch_rad=0.0, yaw_rad=0.0))]
+    fn set_extrinsics(
+        &mut self,
+        x_m: f32,
+        y_m: f32,
+        z_m: f32,
+        roll_rad: f32,
+        pitch_rad: f32,
+        yaw_rad: f32,
+    ) -> PyResult<()> {
+        let e = Extrinsics::from_translation_rpy([x_m, y_m, z_m], roll_rad, pitch_rad, yaw_rad)
+            .map_err(|e| frame_error("set_extrinsics", e))?;
+        self.grid.set_extrinsics(e);
+        Ok(())
+    }
+
+    /// Sensor → vehicle as a 4 × 4 rigid matrix (`m[row, col]`, translation in the last
+    /// column), e.g. a numpy array; scale or shear is refused.
+    fn set_extrinsics_matrix(
+        &mut self,
+        matrix: PyArrayLike2<'_, f64, AllowTypeChange>,
+    ) -> PyResult<()> {
+        let m = matrix4("set_extrinsics_matrix", &matrix)?;
+        let e =
+            Extrinsics::from_row_major(&m).map_err(|e| frame_error("set_extrinsics_matrix", e))?;
+        self.grid.set_extrinsics(e);
+        Ok(())
+    }
+
+    /// Vehicle → map: where the vehicle is (m) and its roll, pitch, yaw (rad).
+    #[pyo3(signature = (x_m=0.0, y_m=0.0, z_m=0.0, roll_rad=0.0, pitch_rad=0.0, yaw_rad=0.0))]
+    fn set_pose(
+        &mut self,
+        x_m: f32,
+        y_m: f32,
+        z_m: f32,
+        roll_rad: f32,
+        pitch_rad: f32,
+        yaw_rad: f32,
+    ) -> PyResult<()> {
+        let p = Pose::from_translation_rpy([x_m, y_m, z_m], roll_rad, pitch_rad, yaw_rad)
+            .map_err(|e| frame_error("set_pose", e))?;
+        self.grid.set_pose(p);
+        Ok(())
+    }
+
+    /// Vehicle → map as a 4 × 4 rigid matrix, as `set_extrinsics_matrix`.
+    fn set_pose_matrix(&mut self, matrix: PyArrayLike2<'_, f64, AllowTypeChange>) -> PyResult<()> {
+        let m = matrix4("set_pose_matrix", &matrix)?;
+        let p = Pose::from_row_major(&m).map_err(|e| frame_error("set_pose_matrix", e))?;
+        self.grid.set_pose(p);
+        Ok(())
+    }
+
+    /// Sensor → vehicle as a 4 × 4 float64 array.
+    #[getter]
+    fn extrinsics<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        affine_to_array(py, self.grid.extrinsics().affine())
+    }
+
+    /// Vehicle → map as a 4 × 4 float64 array.
+    #[getter]
+    fn pose<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        affine_to_array(py, self.grid.pose().affine())
+    }
+
+    /// Adds sensor-frame points: an `(N, 3)` float32 or float64 array of x, y, z (m).
+    /// C-contiguous, Fortran-ordered and strided views are read in place (float64 is
+    /// narrowed to the grid's float32 point by point), with the GIL released.
+    /// Non-finite and out-of-grid points are counted, not stored.
+    fn ingest(&mut self, py: Python<'_>, points: &Bound<'_, PyAny>) -> PyResult<PyIngestStats> {
+        let arr = points_array(points)?;
+        let grid = &mut self.grid;
+        let stats = if let Ok(a) = arr.cast::<PyArray2<f32>>() {
+            let ro = a.try_readonly()?;
+            let view = ro.as_array();
+            py.detach(|| ingest_view(grid, view, |v| v))
+        } else if let Ok(a) = arr.cast::<PyArray2<f64>>() {
+            let ro = a.try_readonly()?;
+            let view = ro.as_array();
+            py.detach(|| ingest_view(grid, view, |v| v as f32))
+        } else {
+            return Err(dtype_error(arr));
+        };
+        Ok(stats.into())
+    }
+
+    /// Empties every cell (an ego grid does this once per frame).
+    fn clear(&mut self) {
+        self.grid.clear();
+    }
+
+    /// RI per cell, float32 `(rows, cols)`; NaN where not valid.
+    fn ri<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f32>>> {
+        self.layer(py, f32::NAN, |g, o| g.write_ri(o))
+    }
+
+    /// Points per cell, uint32 `(rows, cols)`.
+    fn count<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<u32>>> {
+        self.layer(py, 0, |g, o| g.write_counts(o))
+    }
+
+    /// Mean elevation per cell (m), float32 `(rows, cols)`; NaN where not valid.
+    fn mean<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f32>>> {
+        self.layer(py, f32::NAN, |g, o| g.write_mean_m(o))
+    }
+
+    /// Elevation standard deviation per cell (n − 1, m), float32 `(rows, cols)`; NaN
+    /// where not valid.
+    fn std<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f32>>> {
+        self.layer(py, f32::NAN, |g, o| g.write_std_m(o))
+    }
+
+    /// State per cell, uint8 `(rows, cols)`: 0 empty, 1 too few points, 2 valid.
+    fn state<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<u8>>> {
+        self.layer(py, 0, |g, o| g.write_states(o))
+    }
+
+    /// One cell. Raises `IndexError` outside the grid.
+    fn cell(&self, col: i64, row: i64) -> PyResult<PyCell> {
+        let (c, r) = self.check_cell(col, row)?;
+        let state = self
+            .grid
+            .cell(c, r)
+            .ok_or_else(|| PyIndexError::new_err("cell outside the grid"))?;
+        let mut out = PyCell {
+            col: c,
+            row: r,
+            state: "empty",
+            n: state.count(),
+            ri: None,
+            mean_m: None,
+            std_m: None,
+            step_height_m: None,
+            ri_upper_95: None,
+        };
+        match state {
+            CellState::Empty => {}
+            CellState::TooFew { .. } => out.state = "too_few",
+            CellState::Valid {
+                ri, mean_m, std_m, ..
+            } => {
+                out.state = "valid";
+                out.ri = Some(ri);
+                out.mean_m = Some(mean_m);
+                out.std_m = Some(std_m);
+                out.step_height_m = self.grid.step_height_m(c, r, BAND_95).ok();
+                out.ri_upper_95 = self.grid.ri_upper_bound(c, r, BAND_95).ok();
+            }
+        }
+        Ok(out)
+    }
+
+    /// Probabilistic maximum step height (m) of a valid cell: the width of the central
+    /// `probability` band of its elevations (0.95 → 3.92 σ). `None` unless the cell is
+    /// valid.
+    #[pyo3(signature = (col, row, probability=0.95))]
+    fn step_height(&self, col: i64, row: i64, probability: f64) -> PyResult<Option<f32>> {
+        let p = self::probability("probability", probability)?;
+        let (c, r) = self.check_cell(col, row)?;
+        Ok(self.grid.step_height_m(c, r, p).ok())
+    }
+
+    /// Upper confidence bound on a valid cell's RI at `confidence`, from the χ²
+    /// distribution of the sample variance of its n points. `None` unless the cell is
+    /// valid.
+    #[pyo3(signature = (col, row, confidence=0.95))]
+    fn ri_upper_bound(&self, col: i64, row: i64, confidence: f64) -> PyResult<Option<f32>> {
+        let p = probability("confidence", confidence)?;
+        let (c, r) = self.check_cell(col, row)?;
+        Ok(self.grid.ri_upper_bound(c, r, p).ok())
+    }
+
+    /// Counts of empty / too-few / valid cells and the RI range.
+    fn summary(&self) -> PySummary {
+        let s = self.grid.summary();
+        PySummary {
+            empty: s.empty,
+            too_few: s.too_few,
+            valid: s.valid,
+            max_ri: s.max_ri,
+            mean_ri: s.mean_ri,
+        }
+    }
+
+    /// Folds `other`'s cells into this grid, cell by cell (Chan's merge): partial grids
+    /// of the same geometry (cols, rows, cell size, origin) filled from different points
+    /// equal one grid fed all of them. Returns the number of cells that could not merge
+    /// because their count would overflow.
+    fn merge(&mut self, other: &PyGrid) -> PyResult<u32> {
+        self.grid.merge_from(&other.grid).map_err(|_| {
+            PyValueError::new_err(
+                "merge: both grids must have the same cols, rows, cell_size and origin",
+            )
+        })
+    }
+
+    /// A copy (cells, settings, extrinsics and pose).
+    fn copy(&self) -> PyGrid {
+        self.clone()
+    }
+
+    fn __copy__(&self) -> PyGrid {
+        self.clone()
+    }
+
+    fn __deepcopy__(&self, _memo: &Bound<'_, PyAny>) -> PyGrid {
+        self.clone()
+    }
+
+    /// The whole state (geometry, settings, extrinsics, pose, every cell) as bytes,
+    /// versioned; `Grid.from_bytes` restores it exactly. Pickling uses this.
+    fn to_bytes<'py>(&self, py: Python<'py>) -> Bound<'py, PyBytes> {
+        PyBytes::new(py, &self.to_state())
+    }
+
+    /// A grid from `to_bytes()`. Raises `ValueError` on anything else.
+    #[staticmethod]
+    fn from_bytes(data: &[u8]) -> PyResult<PyGrid> {
+        PyGrid::from_state(data)
+            .map_err(|e| PyValueError::new_err(format!("not a valid ri.Grid state: {e}")))
+    }
+
+    fn __reduce__<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> PyResult<(Bound<'py, PyAny>, (Bound<'py, PyBytes>,))> {
+        let restore = py.import("ri._ri")?.getattr("_restore_grid")?;
+        Ok((restore, (self.to_bytes(py),)))
+    }
+
+    fn __repr__(&self) -> String {
+        let g = self.grid.geometry();
+        let c = self.grid.config();
+        let [x, y] = g.origin_m();
+        format!(
+            "ri.Grid({}, {}, cell_size={}, clearance={}, min_points={}, origin=({x}, {y}))",
+            g.cols(),
+            g.rows(),
+            c.cell_size_m,
+            c.clearance_m,
+            c.min_points
+        )
+    }
+}
+
+/// Unpickles a `ri.Grid` (the callable `Grid.__reduce__` names).
+#[pyfunction]
+pub fn _restore_grid(data: &[u8]) -> PyResult<PyGrid> {
+    PyGrid::from_bytes(data)
+}

@@ -1,0 +1,105 @@
+"""ri.dask.map_tiles on a Dask LocalCluster of two worker processes: tiles of a
+generated survey and of ../shared/data/Topography.laz, each mosaic identical to
+`ri map` on the whole file (counts exact, σ to 1e-9)."""
+
+import copy
+
+import laspy
+import numpy as np
+import pytest
+from dask.distributed import Client, LocalCluster
+
+import ri
+import ri.dask
+from conftest import assert_map_equals_cli, reference_cells, ri_map_csv
+from test_files import check_map, survey, write_xyz
+
+
+@pytest.fixture(scope="module")
+def client():
+    with LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+    ) as cluster, Client(cluster) as c:
+        yield c
+
+
+def test_generated_survey_tiles(client, tmp_path):
+    ints, pts = survey(150_000, 11)
+    whole = tmp_path / "whole.xyz"
+    write_xyz(whole, pts)
+    # Six tiles: a 3 × 2 split on whole-metre lines (points on them go to one side),
+    # as a survey's tiles are cut.
+    xs = np.floor(np.quantile(pts[:, 0], [1 / 3, 2 / 3]))
+    ys = np.floor(np.quantile(pts[:, 1], [0.5]))
+    tx = np.searchsorted(xs, pts[:, 0], side="right")
+    ty = np.searchsorted(ys, pts[:, 1], side="right")
+    paths = []
+    for i in range(3):
+        for j in range(2):
+            p = tmp_path / f"tile_{i}_{j}.xyz"
+            write_xyz(p, pts[(tx == i) & (ty == j)])
+            paths.append(p)
+    m = ri.dask.map_tiles(paths, cell_size=0.5, client=client, split_every=2,
+                          geotiff=tmp_path / "mosaic.tif")
+    check_map(m, ints, pts)
+    assert m.counts["accepted"] == len(pts)
+    assert_map_equals_cli(m, ri_map_csv(whole, tmp_path, "--cell", "0.5"))
+    assert (tmp_path / "mosaic.tif").stat().st_size > 0
+    # The same graph on the default client (the one the fixture made current).
+    again = ri.dask.map_tiles(paths, cell_size=0.5)
+    np.testing.assert_array_equal(again.count(), m.count())
+
+
+def cut_las(src, tmp_path):
+    """Topography.laz cut into tiles: four quadrants on integer record lines (each
+    point in exactly one), the last quadrant split again by point order (overlapping
+    extents), written as LAS and LAZ with the original header (scale, offset, CRS)."""
+    las = laspy.read(src)
+    X, Y = np.asarray(las.X), np.asarray(las.Y)
+    mx, my = int(np.median(X)), int(np.median(Y))
+    masks = [(X < mx) & (Y < my), (X >= mx) & (Y < my), (X < mx) & (Y >= my)]
+    last = np.flatnonzero((X >= mx) & (Y >= my))
+    masks += [np.isin(np.arange(len(X)), last[::2]), np.isin(np.arange(len(X)), last[1::2])]
+    paths = []
+    for k, mask in enumerate(masks):
+        tile = laspy.LasData(copy.deepcopy(las.header))
+        tile.points = las.points[mask].copy()
+        path = tmp_path / (f"topo_{k}.laz" if k % 2 else f"topo_{k}.las")
+        tile.write(path)
+        paths.append(path)
+    assert sum(int(m.sum()) for m in masks) == len(X)
+    return paths, len(X)
+
+
+@pytest.mark.parametrize("cell", [1.0, 0.5])
+def test_topography_tiles_equal_ri_map(client, tmp_path, topography_laz, cell):
+    paths, n = cut_las(topography_laz, tmp_path)
+    m = ri.dask.map_tiles(paths, cell_size=cell, client=client)
+    assert m.counts["accepted"] == n
+    worst = assert_map_equals_cli(m, ri_map_csv(topography_laz, tmp_path, "--cell", cell))
+    assert worst <= 1e-9
+    # The CRS travels with the partial grids.
+    assert m.epsg == ri.map_file(topography_laz, cell_size=cell).epsg
+    # And an independent check of the counts: integer binning of laspy's records.
+    las = laspy.read(topography_laz)
+    x = np.asarray(las.x)
+    y = np.asarray(las.y)
+    # x / 1.0 and x / 0.5 are exact in binary, so floor bins exactly.
+    kx = np.floor(x / cell).astype(np.int64)
+    ky = np.floor(y / cell).astype(np.int64)
+    col, row = kx - kx.min(), ky - ky.min()
+    cnt, _, std = reference_cells(col, row, np.asarray(las.z), m.cols, m.rows)
+    np.testing.assert_array_equal(m.count(), cnt)
+    ok = cnt >= 2
+    np.testing.assert_allclose(m.std()[ok], std[ok], rtol=0, atol=1e-9)
+
+
+def test_bad_arguments_are_refused_before_any_task(client, tmp_path):
+    with pytest.raises(ValueError, match="at least one tile"):
+        ri.dask.map_tiles([], client=client)
+    with pytest.raises(ValueError, match="cell_size"):
+        ri.dask.map_tiles(["x.las"], cell_size=0.0, client=client)
+    with pytest.raises(ValueError, match="split_every"):
+        ri.dask.map_tiles(["x.las"], split_every=1, client=client)
+    with pytest.raises(OSError, match="missing.laz"):
+        ri.dask.map_tiles([tmp_path / "missing.laz"], client=client)
