@@ -64,8 +64,14 @@ const MAP_HALF_WIDTH_M: f64 = 2.2;
 /// its first metre and a half ahead the camera's narrow near field (±0.4 m at 1 m)
 /// sees only the path, never what is beside it.
 const MAP_START_X_M: f64 = 1.5;
-/// Street lights: the share of frames with a burst of spurious pixels.
+/// The most cells (RI ≥ 0.5) one street-light burst may leave side by side and still
+/// count as isolated: a 2 × 2 block of 0.2 m cells.
+const MAX_BURST_GROUP: usize = 4;
+/// Street lights: the share of frames with a burst of spurious pixels, and the largest
+/// burst's radius in pixels (a lamp some metres away covers a few of the SR4000's
+/// 4 mrad pixels; ri-sim's default of 6 px is a lamp close by).
 const BURST_PROBABILITY: f32 = 0.3;
+const BURST_RADIUS_PX: u32 = 3;
 
 /// Cell size, the paper's band (lo, hi), our range and the vehicle mount's (m).
 type RangeRow = (f64, f64, f64, Option<f64>, Option<f64>);
@@ -386,35 +392,25 @@ fn terrain_run(drive: &Drive, terrain: TerrainKind) -> Result<TerrainRun, CliErr
     })
 }
 
-/// Isolated rough cells: RI ≥ 0.5 with no such neighbour (what a burst of spurious
-/// pixels leaves in a map), and all cells with RI ≥ 0.5.
-fn spikes(map: &MapLayers) -> (usize, usize) {
+/// Cells with RI ≥ 0.5 (what a burst of spurious pixels leaves in a map): how many,
+/// in how many 8-connected groups, and the largest group's size.
+fn spikes(map: &MapLayers) -> (usize, usize, usize) {
     let high = |c: u32, r: u32| {
         map.cell(c, r)
             .is_some_and(|c| c.kind == CellKind::Valid && c.ri >= 0.5)
     };
-    let (mut isolated, mut all) = (0, 0);
-    for r in 0..map.rows {
-        for c in 0..map.cols {
-            if !high(c, r) {
-                continue;
-            }
-            all += 1;
-            let mut alone = true;
-            for dr in -1i64..=1 {
-                for dc in -1i64..=1 {
-                    let (cc, rr) = (i64::from(c) + dc, i64::from(r) + dr);
-                    if (dc, dr) != (0, 0) && cc >= 0 && rr >= 0 && high(cc as u32, rr as u32) {
-                        alone = false;
-                    }
-                }
-            }
-            if alone {
-                isolated += 1;
-            }
+    let (label, groups) = components(map, high);
+    let mut size = vec![0usize; groups];
+    for &l in &label {
+        if l != usize::MAX {
+            size[l] += 1;
         }
     }
-    (isolated, all)
+    (
+        size.iter().sum(),
+        groups,
+        size.iter().copied().max().unwrap_or(0),
+    )
 }
 
 fn join<T>(h: std::thread::ScopedJoinHandle<'_, Result<T, CliError>>) -> Result<T, CliError> {
@@ -428,6 +424,7 @@ fn drive(terrain: TerrainKind, seed: u64, frames: u32, bursts: bool) -> Result<D
     cfg.frame_rate_hz = FPS as f32;
     if bursts {
         cfg.faults.burst_probability = BURST_PROBABILITY;
+        cfg.faults.burst_radius_px = BURST_RADIUS_PX;
     }
     simulate_config(cfg, f64::from(frames) / FPS)
 }
@@ -665,21 +662,21 @@ pub fn run(args: &PaperArgs) -> Result<(), CliError> {
         pass: Some(grass_p95.is_some_and(|p| (0.35..=0.8).contains(&p))),
     });
     let (burst_map, _) = world_map(&burst, 0.2)?;
-    let (isolated, high) = spikes(&burst_map);
+    let (high, groups, largest) = spikes(&burst_map);
     let burst_valid = valid_ri(&burst_map).len();
-    let (_, clean_high) = runs
+    let (clean_high, _, _) = runs
         .iter()
         .find(|r| r.terrain == TerrainKind::Gravel)
-        .map_or((0, usize::MAX), |r| spikes(&r.map));
+        .map_or((usize::MAX, 0, 0), |r| spikes(&r.map));
     verdicts.push(Verdict {
         result: "gravel with street-light bursts".into(),
         paper: "isolated high-RI cells".into(),
         ours: format!(
-            "{high} of {burst_valid} valid cells with RI ≥ 0.5 ({isolated} with no such neighbour); {clean_high} without bursts"
+            "{high} of {burst_valid} valid cells with RI ≥ 0.5, in {groups} groups of at most {largest}; {clean_high} without bursts"
         ),
-        // Isolated: a few scattered cells (at most 2 % of the map), none without the
-        // street lights.
-        pass: Some(high >= 1 && 50 * high <= burst_valid && clean_high == 0),
+        // Isolated: high cells in small groups (no group larger than 2 × 2 cells, what
+        // one burst's scattered points reach), none on the same drive without them.
+        pass: Some(high >= 1 && largest <= MAX_BURST_GROUP && clean_high == 0),
     });
 
     // 4. Processing time: ri-core's time per frame against the camera's frame period.
@@ -847,7 +844,7 @@ pub fn run(args: &PaperArgs) -> Result<(), CliError> {
             &ranges,
             &looks,
             &runs,
-            (isolated, high, clean_high, burst_valid),
+            (high, groups, largest, clean_high, burst_valid),
             share_of_drive,
             &verdicts,
         )
@@ -897,7 +894,7 @@ fn results_json(
     ranges: &[RangeRow],
     looks: &[Appearance],
     runs: &[TerrainRun],
-    bursts: (usize, usize, usize, usize),
+    bursts: (usize, usize, usize, usize, usize),
     share_of_drive: f64,
     verdicts: &[Verdict],
 ) -> String {
@@ -945,8 +942,8 @@ fn results_json(
     let _ = writeln!(s, "  \"terrains\": [\n{}\n  ],", terr.join(",\n"));
     let _ = writeln!(
         s,
-        "  \"bursts\": {{\"isolated_high_cells\": {}, \"high_cells\": {}, \"high_cells_without_bursts\": {}, \"valid_cells\": {}}},",
-        bursts.0, bursts.1, bursts.2, bursts.3
+        "  \"bursts\": {{\"high_cells\": {}, \"groups\": {}, \"largest_group\": {}, \"high_cells_without_bursts\": {}, \"valid_cells\": {}}},",
+        bursts.0, bursts.1, bursts.2, bursts.3, bursts.4
     );
     let _ = writeln!(s, "  \"processing_share_of_drive\": {share_of_drive},");
     let v: Vec<String> = verdicts

@@ -111,8 +111,9 @@ fn the_papers_results_hold() {
         .map(|x| f(x, "p95_ri"));
     assert!(grass_p95.is_some_and(|p| p > 2.0 * grav.max(pav)), "{t:?}");
     let b = &r["bursts"];
+    // Street lights: isolated high cells, in no group larger than 2 × 2 cells.
     assert!(
-        f(b, "high_cells") >= 1.0 && 50.0 * f(b, "high_cells") <= f(b, "valid_cells"),
+        f(b, "high_cells") >= 1.0 && f(b, "largest_group") <= 4.0,
         "{b}"
     );
     assert_eq!(f(b, "high_cells_without_bursts"), 0.0, "{b}");
