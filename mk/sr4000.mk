@@ -2,6 +2,9 @@
 #
 #   make test-sr4000    C99 end-to-end tests: driver + -lmesasr (simulated) + libri.a,
 #                       under ASan/UBSan, then once under valgrind (no sanitizers)
+#   make soak           the fault soak: 10 000 simulated frames with random faults under
+#                       ASan/UBSan, then 300 under valgrind (make test-sr4000 runs
+#                       1 000 and 30 of them: SOAK_FRAMES / SOAK_VALGRIND_FRAMES)
 #   make sr4000-example build/sr4000/sr4000_ego, linked against the simulated libmesasr,
 #                       or against MESA's with RI_MESASR_DIR=/opt/mesa (a folder
 #                       holding libmesasr.so, or lib/libmesasr.so)
@@ -21,7 +24,11 @@ SR4000_MESASR := -L$(SR4000_MESASR_DIR) -Wl,-rpath,$(SR4000_MESASR_DIR) -lmesasr
 SETUP_TARGETS += setup-sr4000
 TEST_TARGETS += test-sr4000
 
-.PHONY: setup-sr4000 sr4000-libs test-sr4000 sr4000-example
+.PHONY: setup-sr4000 sr4000-libs test-sr4000 sr4000-example soak sr4000-soak-bins sr4000-soak-run
+
+SOAK_FRAMES ?= 1000
+SOAK_VALGRIND_FRAMES ?= 30
+SOAK_SEED ?= 11
 
 # Idempotent: installs only what is missing.
 setup-sr4000:
@@ -46,6 +53,25 @@ test-sr4000: setup-sr4000 sr4000-libs
 	  $(SR4000_BUILD)/test_sr4000_asan
 	valgrind -q --error-exitcode=1 --leak-check=full --errors-for-leak-kinds=definite,indirect,possible \
 	  $(SR4000_BUILD)/test_sr4000 --quick
+	$(MAKE) --no-print-directory sr4000-soak-run
+
+# The soak, built twice like the tests (sanitizers; plain for valgrind).
+sr4000-soak-bins: setup-sr4000 sr4000-libs
+	@mkdir -p $(SR4000_BUILD)
+	$(SR4000_CC) $(SR4000_CFLAGS) $(SR4000_SAN) $(SR4000_INC) $(SR4000_SRC) tests/c/sr4000/soak_sr4000.c \
+	  -L$(SR4000_TARGET_DIR) -Wl,-rpath,$(SR4000_TARGET_DIR) -lmesasr $(SR4000_LIBS) -o $(SR4000_BUILD)/soak_sr4000_asan
+	$(SR4000_CC) $(SR4000_CFLAGS) $(SR4000_INC) $(SR4000_SRC) tests/c/sr4000/soak_sr4000.c \
+	  -L$(SR4000_TARGET_DIR) -Wl,-rpath,$(SR4000_TARGET_DIR) -lmesasr $(SR4000_LIBS) -o $(SR4000_BUILD)/soak_sr4000
+
+sr4000-soak-run: sr4000-soak-bins
+	ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+	  $(SR4000_BUILD)/soak_sr4000_asan $(SOAK_FRAMES) $(SOAK_SEED)
+	valgrind -q --error-exitcode=1 --leak-check=full --errors-for-leak-kinds=definite,indirect,possible \
+	  $(SR4000_BUILD)/soak_sr4000 $(SOAK_VALGRIND_FRAMES) $(SOAK_SEED)
+
+# The full soak (not part of make test: a few minutes).
+soak:
+	$(MAKE) --no-print-directory sr4000-soak-run SOAK_FRAMES=10000 SOAK_VALGRIND_FRAMES=300
 
 sr4000-example: sr4000-libs
 	@mkdir -p $(SR4000_BUILD)

@@ -23,6 +23,12 @@ pub struct Faults {
     pub burst_probability: f32,
     /// Largest burst radius (pixels).
     pub burst_radius_px: u32,
+    /// A block of garbage distance words (random values, flag bits and zeros
+    /// included, as a corrupt transfer would give) overwrites part of the frame.
+    pub garbage_probability: f32,
+    /// Some pixels that pass every other check of the driver's filter get a NaN or
+    /// infinite coordinate (what a faulty coordinate transform would give).
+    pub nan_probability: f32,
 }
 
 impl Faults {
@@ -34,6 +40,8 @@ impl Faults {
         reconnect_refusals: 0,
         burst_probability: 0.0,
         burst_radius_px: 6,
+        garbage_probability: 0.0,
+        nan_probability: 0.0,
     };
 }
 
@@ -214,6 +222,8 @@ impl SimConfig {
             ("faults.drop_probability", f.drop_probability),
             ("faults.timeout_probability", f.timeout_probability),
             ("faults.burst_probability", f.burst_probability),
+            ("faults.garbage_probability", f.garbage_probability),
+            ("faults.nan_probability", f.nan_probability),
         ] {
             if !(p.is_finite() && (0.0..=1.0).contains(&p)) {
                 return bad(field, "must be a probability in [0, 1]");
@@ -233,7 +243,7 @@ impl SimConfig {
     /// `terrain`, `seed`, `speed` (m/s), `fps`, `height` (m), `pitch` (rad), `pitch_deg`,
     /// `mount_x`, `mount_y`, `start_x` (m), `modulation` (MHz), `integration`,
     /// `amp_threshold`, `mode` (flags, decimal or 0x hex), `max_range` (m), `drop`,
-    /// `timeout`, `burst` (probabilities), `burst_radius` (px), `disconnect` (frames,
+    /// `timeout`, `burst`, `garbage`, `nan` (probabilities), `burst_radius` (px), `disconnect` (frames,
     /// 0 = never), `refuse`, and `preset=paper` (the [`paper`](Self::paper) mount,
     /// applied where it stands, so later keys override it). The result must pass
     /// [`check_mount`](Self::check_mount) unless `allow_folding=1` is given (to study
@@ -308,6 +318,8 @@ impl SimConfig {
                 "drop" => next.faults.drop_probability = float()?,
                 "timeout" => next.faults.timeout_probability = float()?,
                 "burst" => next.faults.burst_probability = float()?,
+                "garbage" => next.faults.garbage_probability = float()?,
+                "nan" => next.faults.nan_probability = float()?,
                 "burst_radius" => {
                     next.faults.burst_radius_px =
                         u32::try_from(int()?).map_err(|_| bad("too large"))?

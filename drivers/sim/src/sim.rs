@@ -95,6 +95,12 @@ pub struct Frame {
     pub z_m: Vec<f32>,
     /// Ground truth: pixels overwritten by a spurious burst in this frame.
     pub burst_pixels: u32,
+    /// Ground truth: pixels overwritten by garbage distance words in this frame.
+    pub garbage_pixels: u32,
+    /// Ground truth: pixels with a NaN or infinite coordinate in this frame (each
+    /// passes the driver's no-return, flag and confidence checks, so the driver must
+    /// count exactly these as non-finite).
+    pub nan_pixels: u32,
     /// The unambiguous range the distance words are scaled to.
     pub unambiguous_range_m: f32,
 }
@@ -115,6 +121,8 @@ impl Frame {
             y_m: vec![0.0; PIXELS],
             z_m: vec![0.0; PIXELS],
             burst_pixels: 0,
+            garbage_pixels: 0,
+            nan_pixels: 0,
             unambiguous_range_m: 0.0,
         }
     }
@@ -411,9 +419,19 @@ impl Sr4000Sim {
         if timed_out {
             return Err(AcquireError::Timeout);
         }
+        // Drawn only when enabled, so configurations without them keep the fault
+        // pattern they always had.
+        let garbage = f.garbage_probability > 0.0 && self.faults.chance(f.garbage_probability);
+        let nan = f.nan_probability > 0.0 && self.faults.chance(f.nan_probability);
         self.acquired_since_open += 1;
         self.render(slot, frame);
         frame.burst_pixels = if burst { self.inject_burst(frame) } else { 0 };
+        frame.garbage_pixels = if garbage {
+            self.inject_garbage(frame)
+        } else {
+            0
+        };
+        frame.nan_pixels = if nan { self.inject_nan(frame) } else { 0 };
         Ok(())
     }
 
@@ -455,6 +473,8 @@ impl Sr4000Sim {
         frame.has_confidence = cfg.acquire_mode & mode::CONF_MAP != 0;
         frame.unambiguous_range_m = range_max;
         frame.burst_pixels = 0;
+        frame.garbage_pixels = 0;
+        frame.nan_pixels = 0;
 
         let terrain = self.terrain;
         for (i, ray_c) in self.rays.iter().enumerate() {
@@ -555,6 +575,49 @@ impl Sr4000Sim {
             }
         }
         count
+    }
+}
+
+impl Sr4000Sim {
+    /// A corrupt transfer: a run of rows gets random distance words (zeros and flag
+    /// bits included), amplitudes and confidences.
+    fn inject_garbage(&mut self, frame: &mut Frame) -> u32 {
+        let rows = 1 + self.faults.below(8) as usize;
+        let first = self.faults.below((ROWS - rows + 1) as u32) as usize;
+        let range_max = frame.unambiguous_range_m;
+        for i in first * COLS..(first + rows) * COLS {
+            let word = self.faults.below(65536) as u16;
+            frame.amplitude[i] = self.faults.below(65536) as u16;
+            frame.confidence[i] = self.faults.below(65536) as u16;
+            set_pixel(frame, i, word, self.rays[i], range_max);
+        }
+        (rows * COLS) as u32
+    }
+
+    /// A faulty coordinate transform: 1–64 pixels get a NaN or ±inf coordinate. Each
+    /// is made to pass the driver's earlier checks (a non-zero, unflagged word, full
+    /// confidence), so the driver's non-finite count must equal the returned number.
+    fn inject_nan(&mut self, frame: &mut Frame) -> u32 {
+        let n = 1 + self.faults.below(64);
+        let mut hit = 0;
+        for _ in 0..n {
+            let i = self.faults.below(PIXELS as u32) as usize;
+            if frame.x_m[i].is_finite() && frame.y_m[i].is_finite() && frame.z_m[i].is_finite() {
+                hit += 1;
+            }
+            let word = frame.distance[i];
+            if word == 0 || word & flags::MASK != 0 {
+                frame.distance[i] = 0x8000;
+            }
+            frame.confidence[i] = u16::MAX;
+            let bad = [f32::NAN, f32::INFINITY, f32::NEG_INFINITY][self.faults.below(3) as usize];
+            match self.faults.below(3) {
+                0 => frame.x_m[i] = bad,
+                1 => frame.y_m[i] = bad,
+                _ => frame.z_m[i] = bad,
+            }
+        }
+        hit
     }
 }
 

@@ -264,6 +264,7 @@ fn faults_drop_timeout_disconnect_and_burst() {
         reconnect_refusals: 2,
         burst_probability: 0.5,
         burst_radius_px: 5,
+        ..Faults::NONE
     };
     let mut s = sim(cfg);
     let mut f = Frame::new();
@@ -408,4 +409,30 @@ fn paper_ordering_of_terrains() {
         (pavement - gravel).abs() < 0.5 * pavement.min(gravel),
         "pavement ≈ gravel"
     );
+}
+
+/// The soak's pixel faults: garbage rows and NaN/inf coordinates, with ground truth the
+/// driver can be checked against (each NaN pixel passes the earlier filter checks).
+#[test]
+fn garbage_rows_and_non_finite_pixels_are_counted() {
+    let mut cfg = SimConfig::new(TerrainKind::Gravel, 21);
+    cfg.apply_spec("garbage=1 nan=1").unwrap();
+    let mut s = sim(cfg);
+    let mut f = Frame::new();
+    for _ in 0..5 {
+        s.next_frame(&mut f).unwrap();
+        let non_finite: Vec<usize> = (0..f.x_m.len())
+            .filter(|&i| !(f.x_m[i].is_finite() && f.y_m[i].is_finite() && f.z_m[i].is_finite()))
+            .collect();
+        assert_eq!(non_finite.len() as u32, f.nan_pixels);
+        assert!(f.nan_pixels >= 1 && f.nan_pixels <= 64);
+        for &i in &non_finite {
+            assert!(f.distance[i] != 0 && f.distance[i] & 3 == 0 && f.confidence[i] == u16::MAX);
+        }
+        assert!(f.garbage_pixels > 0 && f.garbage_pixels % 176 == 0);
+    }
+    // Off by default, and turning them off leaves the earlier faults' pattern alone.
+    let plain = SimConfig::new(TerrainKind::Gravel, 21);
+    assert_eq!(plain.faults.garbage_probability, 0.0);
+    assert_eq!(plain.faults.nan_probability, 0.0);
 }

@@ -15,7 +15,9 @@
  *   3. the last RiSim_Configure() string.
  * key=value lists: terrain, seed, speed (m/s), fps, height (m), pitch (rad),
  * pitch_deg, mount_x, mount_y, start_x (m), modulation (MHz), integration,
- * amp_threshold, mode, drop, timeout, burst (probabilities per frame),
+ * amp_threshold, mode, drop, timeout, burst, garbage (random distance words in a
+ * run of rows), nan (NaN/inf coordinates on pixels that pass the driver's other
+ * checks) (probabilities per frame),
  * burst_radius (px), disconnect (frames after each open, 0 = never), refuse
  * (reopens refused after a disconnect), absent (1 = no camera answers).
  * Separators: comma, semicolon or white space.
@@ -46,6 +48,9 @@ typedef struct RiSimCounters {
     unsigned long long opens_refused;   /**< refused opens */
     unsigned long long burst_frames;    /**< delivered frames with a spurious burst */
     unsigned long long burst_pixels;    /**< pixels overwritten by bursts */
+    unsigned long long garbage_frames;  /**< delivered frames with garbage distance words */
+    unsigned long long garbage_pixels;  /**< pixels overwritten by garbage */
+    unsigned long long nan_pixels;      /**< pixels with a NaN/inf coordinate that pass the no-return, flag and confidence checks */
 } RiSimCounters;
 
 /**

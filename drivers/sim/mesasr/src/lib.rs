@@ -68,6 +68,13 @@ pub struct RiSimCounters {
     pub burst_frames: u64,
     /// Pixels overwritten by bursts.
     pub burst_pixels: u64,
+    /// Delivered frames with garbage distance words.
+    pub garbage_frames: u64,
+    /// Pixels overwritten by garbage.
+    pub garbage_pixels: u64,
+    /// Pixels delivered with a NaN or infinite coordinate (each passing the driver's
+    /// no-return, flag and confidence checks).
+    pub nan_pixels: u64,
 }
 
 const FAIL: c_int = -1;
@@ -317,6 +324,11 @@ pub unsafe extern "C" fn SR_Acquire(cam: SrCam) -> c_int {
                         c.counters.burst_frames += 1;
                         c.counters.burst_pixels += u64::from(h.frame.burst_pixels);
                     }
+                    if h.frame.garbage_pixels > 0 {
+                        c.counters.garbage_frames += 1;
+                        c.counters.garbage_pixels += u64::from(h.frame.garbage_pixels);
+                    }
+                    c.counters.nan_pixels += u64::from(h.frame.nan_pixels);
                     let images = if h.frame.has_confidence { 3 } else { 2 };
                     (images * PIXELS * 2) as c_int
                 }
