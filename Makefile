@@ -62,8 +62,8 @@ no-panic:
 	  echo "no-panic: ri-core has no reachable panic path (canary correctly refused)"; \
 	else cat $(CURDIR)/target/no-panic-canary.log; exit 1; fi
 
-bench:
-	$(CARGO) bench -p ri-core --bench ingest
+# ri-core beside numpy, scipy, DuckDB, Polars and wasm, in one run: mk/bench.mk.
+bench: bench-core
 
 # The README's main command: a simulated SR4000 drive over four terrains.
 demo:

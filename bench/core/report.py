@@ -1,0 +1,108 @@
+"""make bench: the table. Reads ri.json (ri-core, the plain read, the SR4000 frame,
+threads), peers.json and wasm.json from DIR, and footprint.json if present; prints a
+Markdown table of points/s and the ratios the issue asks for.
+
+    python report.py DIR LOAD_BEFORE
+"""
+
+import json
+import os
+import platform
+import sys
+
+
+def load(dir_, name):
+    path = os.path.join(dir_, name)
+    if not os.path.exists(path):
+        return None
+    with open(path) as f:
+        return json.load(f)
+
+
+def cpu_model():
+    try:
+        with open("/proc/cpuinfo") as f:
+            for line in f:
+                if line.startswith("model name"):
+                    return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or "unknown CPU"
+
+
+def mps(points, s):
+    return points / s / 1e6
+
+
+def main():
+    dir_, load_before = sys.argv[1], sys.argv[2]
+    ri, peers, wasm = load(dir_, "ri.json"), load(dir_, "peers.json"), load(dir_, "wasm.json")
+    foot = load(dir_, "footprint.json")
+    load_after = " ".join(open("/proc/loadavg").read().split()[:3])
+    print()
+    print(f"Machine: {cpu_model()}, {os.cpu_count()} cores; load average "
+          f"{load_before} before, {load_after} after (1, 5, 15 min).")
+    if peers:
+        v = peers["versions"]
+        print(f"Peers: numpy {v['numpy']}, scipy {v['scipy']}, DuckDB {v['duckdb']} "
+              f"({peers['threads']['duckdb']} threads), Polars {v['polars']} "
+              f"({peers['threads']['polars']} threads), Python {v['python']}"
+              + (f"; wasm in Node {wasm['node']}" if wasm else "") + ".")
+    print(f"Best of {ri['reps']} (the frame: best of {ri['reps'] * 200}); M points/s, wall clock; "
+          "ri-core single-threaded, ingest (transform included) + RI read-out.")
+    print()
+    head = ["grid", "ri-core", "ri-core (CPU time)", "ri-core, all cores", "plain read (ceiling)",
+            "numpy bincount", "scipy binned_statistic_2d", "DuckDB GROUP BY", "Polars group_by",
+            "wasm (Node)"]
+    print("| " + " | ".join(head) + " |")
+    print("|" + "---|" * len(head))
+    ratios = []
+    for name, g in ri["grids"].items():
+        n = g["points"]
+        ours = mps(n, g["ri_core_s"])
+        row = [f"{g['cols']} × {g['rows']} cells of {g['cell_m']:g} m, {n / 1e6:g} M points",
+               f"**{ours:.1f}**", f"{mps(n, g['ri_core_cpu_s']):.1f}"]
+        par = g.get("parallel")
+        row.append(f"{mps(n, par['s']):.1f} ({par['threads']} threads)" if par else "–")
+        ceiling = mps(n, g["plain_read_s"])
+        row.append(f"{ceiling:.0f}")
+        r = [f"{name}: ri / ceiling {ours / ceiling:.2f}"]
+        for peer in ["numpy", "scipy", "duckdb", "polars"]:
+            if peers and name in peers["grids"]:
+                p = mps(n, peers["grids"][name][peer]["s"])
+                row.append(f"{p:.1f}")
+                r.append(f"ri / {peer} {ours / p:.1f}×")
+            else:
+                row.append("–")
+        if wasm and name in wasm["grids"]:
+            w = mps(n, wasm["grids"][name]["s"])
+            row.append(f"{w:.1f}")
+            r.append(f"wasm / native {w / ours:.2f}")
+        else:
+            row.append("–")
+        if par:
+            r.append(f"all cores / one {g['ri_core_s'] / par['s']:.2f}×")
+        print("| " + " | ".join(row) + " |")
+        ratios.append(", ".join(r))
+    print()
+    for line in ratios:
+        print("- " + line)
+    f = ri["frame"]
+    frame_ms = f["ri_core_s"] * 1e3
+    line = (f"- one SR4000 frame ({f['points']} points in pixel order, {f['cols']} × {f['rows']} "
+            f"cells of {f['cell_m']:g} m): {frame_ms:.3f} ms = {frame_ms / 20 * 100:.2f} % of the "
+            f"20 ms frame period")
+    if wasm and "frame" in wasm["grids"]:
+        w = wasm["grids"]["frame"]["s"] * 1e3
+        line += f"; wasm {w:.3f} ms (wasm / native {frame_ms / w:.2f})"
+    print(line)
+    if foot:
+        print()
+        print("Firmware footprint (thumbv7em-none-eabihf, opt-level = \"s\", measured by "
+              f"{foot['tool']}):")
+        for k, v in foot["items"].items():
+            print(f"- {k}: {v}")
+
+
+if __name__ == "__main__":
+    main()

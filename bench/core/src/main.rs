@@ -1,0 +1,313 @@
+//! `make bench`, native side: generates the benchmark's points once (written to files
+//! so that numpy, scipy, DuckDB, Polars and the wasm build read the very same
+//! floats), then times ri-core on them — ingest and RI read-out, best of N — beside a
+//! plain vectorised read of the same buffer (the ceiling), and one simulated SR4000
+//! frame in the camera's own pixel order. Writes `ri.json` and each grid's RI (for the
+//! cell-by-cell cross-check) into the output directory.
+//!
+//! `ri-bench-core --dir DIR [--points N] [--reps R]`
+
+use std::fs;
+use std::hint::black_box;
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use ri_core::{Config, Extrinsics, GridView, Pose, Welford};
+use ri_sim::{CloudFilter, PointCloud, SimConfig, Sr4000Sim, TerrainKind};
+use serde_json::{json, Value};
+
+/// One benchmark grid: `cols × rows` cells of `cell_m`, cell (0, 0) at `origin_m`.
+#[derive(Clone, Copy)]
+struct GridCase {
+    name: &'static str,
+    cols: u32,
+    rows: u32,
+    cell_m: f32,
+    origin_m: [f32; 2],
+    /// 30 (the paper's) where cells hold hundreds of points; the big grid's hold ~10,
+    /// so 5 there, for a read-out with numbers in it to cross-check.
+    min_points: u32,
+}
+
+const CASES: [GridCase; 2] = [
+    GridCase {
+        name: "small",
+        cols: 50,
+        rows: 50,
+        cell_m: 0.2,
+        origin_m: [0.0, -5.0],
+        min_points: 30,
+    },
+    GridCase {
+        name: "big",
+        cols: 1000,
+        rows: 1000,
+        cell_m: 0.1,
+        origin_m: [0.0, -50.0],
+        min_points: 5,
+    },
+];
+
+/// SplitMix64: reproducible points without a dependency.
+struct Rng(u64);
+impl Rng {
+    fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+    /// Uniform in [0, 1).
+    fn unit(&mut self) -> f64 {
+        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
+/// Map-frame points over the grid and a 2 % margin around it (so some fall outside,
+/// as real ones do): gentle hills plus 1–3 cm of roughness that varies over the map.
+fn points(case: &GridCase, n: usize, seed: u64) -> Vec<f32> {
+    let mut rng = Rng(seed);
+    let w = f64::from(case.cols) * f64::from(case.cell_m);
+    let h = f64::from(case.rows) * f64::from(case.cell_m);
+    let (x0, y0) = (f64::from(case.origin_m[0]), f64::from(case.origin_m[1]));
+    let mut xyz = Vec::with_capacity(3 * n);
+    for _ in 0..n {
+        let x = x0 - 0.02 * w + 1.04 * w * rng.unit();
+        let y = y0 - 0.02 * h + 1.04 * h * rng.unit();
+        let hills = 0.3 * (x * 0.21).sin() * (y * 0.17).cos();
+        let rough = 0.01 + 0.02 * (0.5 + 0.5 * (x * 0.05 + y * 0.03).sin());
+        // A triangular (sum of two uniforms) deviate: cheap and bounded.
+        let z = hills + rough * (rng.unit() + rng.unit() - 1.0) * 2.45;
+        xyz.extend_from_slice(&[x as f32, y as f32, z as f32]);
+    }
+    xyz
+}
+
+/// This thread's CPU time (s).
+fn thread_cpu_s() -> f64 {
+    let mut ts = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: a valid out-pointer to a live timespec.
+    let rc = unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
+    if rc != 0 {
+        return f64::NAN;
+    }
+    ts.tv_sec as f64 + ts.tv_nsec as f64 * 1e-9
+}
+
+/// Fastest wall-clock and fastest thread-CPU time of `reps` runs of `f` (s).
+#[derive(Clone, Copy)]
+struct Timing {
+    wall_s: f64,
+    cpu_s: f64,
+}
+
+fn best_of(reps: usize, mut f: impl FnMut()) -> Timing {
+    let mut best = Timing {
+        wall_s: f64::INFINITY,
+        cpu_s: f64::INFINITY,
+    };
+    for _ in 0..reps {
+        let (t, c) = (Instant::now(), thread_cpu_s());
+        f();
+        best.cpu_s = best.cpu_s.min(thread_cpu_s() - c);
+        best.wall_s = best.wall_s.min(t.elapsed().as_secs_f64());
+    }
+    best
+}
+
+/// ri-core's whole job on one buffer: a fresh grid, ingest (with the transform), RI
+/// read-out. Returns the accepted count.
+fn ri_ingest_readout(
+    cells: &mut [Welford],
+    case: &GridCase,
+    transform: (Extrinsics, Pose),
+    xyz: &[f32],
+    ri: &mut [f32],
+) -> u64 {
+    let config = Config {
+        cell_size_m: case.cell_m,
+        min_points: case.min_points,
+        ..Config::PAPER
+    };
+    let Ok(mut grid) = GridView::with_storage(cells, case.cols, case.rows, config, case.origin_m)
+    else {
+        return 0;
+    };
+    grid.set_extrinsics(transform.0);
+    grid.set_pose(transform.1);
+    let accepted = grid.ingest_xyz(xyz).map_or(0, |s| s.accepted);
+    let _ = grid.write_ri(ri);
+    accepted
+}
+
+/// The ceiling: a plain streaming read of the same buffer that the compiler
+/// vectorises (16 independent f32 sums), nothing else.
+fn plain_sum(xyz: &[f32]) -> f32 {
+    let mut acc = [0.0_f32; 16];
+    let chunks = xyz.chunks_exact(16);
+    let tail: f32 = chunks.remainder().iter().sum();
+    for c in chunks {
+        for (a, v) in acc.iter_mut().zip(c) {
+            *a += v;
+        }
+    }
+    acc.iter().sum::<f32>() + tail
+}
+
+fn write_f32(path: &Path, values: &[f32]) -> std::io::Result<()> {
+    let mut bytes = Vec::with_capacity(4 * values.len());
+    for v in values {
+        bytes.extend_from_slice(&v.to_le_bytes());
+    }
+    fs::File::create(path)?.write_all(&bytes)
+}
+
+fn identity() -> (Extrinsics, Pose) {
+    (Extrinsics::IDENTITY, Pose::IDENTITY)
+}
+
+fn grid_case(dir: &Path, case: &GridCase, n: usize, reps: usize) -> Result<Value, String> {
+    let xyz = points(case, n, 0x5EED ^ u64::from(case.cols));
+    let io = |e: std::io::Error| format!("{}: {e}", dir.display());
+    write_f32(&dir.join(format!("{}.xyz.f32", case.name)), &xyz).map_err(io)?;
+    let cells_n = (case.cols * case.rows) as usize;
+    let mut cells = vec![Welford::EMPTY; cells_n];
+    let mut ri = vec![0.0_f32; cells_n];
+    let accepted = ri_ingest_readout(&mut cells, case, identity(), &xyz, &mut ri);
+    write_f32(&dir.join(format!("{}.ri.f32", case.name)), &ri).map_err(io)?;
+    let t_ri = best_of(reps, || {
+        black_box(ri_ingest_readout(
+            &mut cells,
+            case,
+            identity(),
+            black_box(&xyz),
+            &mut ri,
+        ));
+    });
+    let t_sum = best_of(reps, || {
+        black_box(plain_sum(black_box(&xyz)));
+    });
+    println!(
+        "{:>5} grid {}x{}: ri-core {:.1} M points/s ({:.1} by CPU time), plain read {:.1} ({:.1})",
+        case.name,
+        case.cols,
+        case.rows,
+        n as f64 / t_ri.wall_s / 1e6,
+        n as f64 / t_ri.cpu_s / 1e6,
+        n as f64 / t_sum.wall_s / 1e6,
+        n as f64 / t_sum.cpu_s / 1e6,
+    );
+    Ok(json!({
+        "cols": case.cols, "rows": case.rows, "cell_m": case.cell_m,
+        "origin_m": case.origin_m, "min_points": case.min_points, "points": n, "accepted": accepted,
+        "xyz": format!("{}.xyz.f32", case.name), "ri": format!("{}.ri.f32", case.name),
+        "ri_core_s": t_ri.wall_s, "ri_core_cpu_s": t_ri.cpu_s,
+        "plain_read_s": t_sum.wall_s, "plain_read_cpu_s": t_sum.cpu_s,
+    }))
+}
+
+/// One simulated SR4000 frame, its points in the camera's own pixel order, into the
+/// paper's ego grid (25 × 20 cells of 0.2 m ahead of the vehicle).
+fn frame_case(dir: &Path, reps: usize) -> Result<Value, String> {
+    let mut sim =
+        Sr4000Sim::new(SimConfig::new(TerrainKind::Roots, 7)).map_err(|e| e.to_string())?;
+    let extrinsics_rm = sim.extrinsics_row_major();
+    // Every pixel with a return (the driver's default filter would drop far ones).
+    let filter = CloudFilter {
+        min_confidence: 0,
+        min_range_m: 0.0,
+        max_range_m: f32::MAX,
+    };
+    let mut cloud = PointCloud::default();
+    sim.next_cloud(&filter, &mut cloud)
+        .map_err(|e| format!("{e:?}"))?;
+    let pose_rm = cloud.pose.to_row_major();
+    let e = Extrinsics::from_row_major(&extrinsics_rm).map_err(|e| e.to_string())?;
+    let p = Pose::from_row_major(&pose_rm).map_err(|e| e.to_string())?;
+    let xyz: Vec<f32> = cloud.points_m.as_flattened().to_vec();
+    let case = GridCase {
+        name: "frame",
+        cols: 25,
+        rows: 20,
+        cell_m: 0.2,
+        origin_m: [cloud.pose.x_m, cloud.pose.y_m - 2.0],
+        min_points: 30,
+    };
+    let io = |e: std::io::Error| format!("{}: {e}", dir.display());
+    write_f32(&dir.join("frame.xyz.f32"), &xyz).map_err(io)?;
+    let mut cells = vec![Welford::EMPTY; 500];
+    let mut ri = vec![0.0_f32; 500];
+    let accepted = ri_ingest_readout(&mut cells, &case, (e, p), &xyz, &mut ri);
+    write_f32(&dir.join("frame.ri.f32"), &ri).map_err(io)?;
+    let t = best_of(reps * 200, || {
+        black_box(ri_ingest_readout(
+            &mut cells,
+            &case,
+            (e, p),
+            black_box(&xyz),
+            &mut ri,
+        ));
+    });
+    println!(
+        "frame: {} points ({} accepted) in {:.3} ms ({:.3} ms CPU)",
+        xyz.len() / 3,
+        accepted,
+        t.wall_s * 1e3,
+        t.cpu_s * 1e3
+    );
+    Ok(json!({
+        "cols": case.cols, "rows": case.rows, "cell_m": case.cell_m,
+        "origin_m": case.origin_m, "min_points": case.min_points, "points": xyz.len() / 3, "accepted": accepted,
+        "extrinsics_row_major": extrinsics_rm, "pose_row_major": pose_rm,
+        "xyz": "frame.xyz.f32", "ri": "frame.ri.f32", "ri_core_s": t.wall_s,
+        "ri_core_cpu_s": t.cpu_s,
+    }))
+}
+
+fn run() -> Result<(), String> {
+    let mut dir = PathBuf::from("target/bench-core");
+    let mut n = 10_000_000_usize;
+    let mut reps = 5_usize;
+    let mut only: Option<String> = None;
+    let mut args = std::env::args().skip(1);
+    while let Some(a) = args.next() {
+        let mut value = || args.next().ok_or(format!("{a} needs a value"));
+        match a.as_str() {
+            "--dir" => dir = PathBuf::from(value()?),
+            "--points" => n = value()?.parse().map_err(|e| format!("--points: {e}"))?,
+            "--reps" => reps = value()?.parse().map_err(|e| format!("--reps: {e}"))?,
+            // Profiling aid: one grid (small, big) or the frame only.
+            "--only" => only = Some(value()?),
+            other => return Err(format!("unknown argument {other}")),
+        }
+    }
+    fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    let mut grids = serde_json::Map::new();
+    let wanted = |name: &str| only.as_deref().is_none_or(|o| o == name);
+    for case in CASES.iter().filter(|c| wanted(c.name)) {
+        grids.insert(case.name.into(), grid_case(&dir, case, n, reps)?);
+    }
+    let frame = if wanted("frame") {
+        frame_case(&dir, reps)?
+    } else {
+        Value::Null
+    };
+    if only.is_some() {
+        return Ok(());
+    }
+    let out = json!({ "reps": reps, "grids": grids, "frame": frame });
+    fs::write(dir.join("ri.json"), format!("{out:#}")).map_err(|e| e.to_string())?;
+    Ok(())
+}
+
+fn main() {
+    if let Err(e) = run() {
+        eprintln!("ri-bench-core: {e}");
+        std::process::exit(1);
+    }
+}
