@@ -2,13 +2,16 @@
 #
 #   make setup-wasm   tools: wasm32 target, wasm-bindgen CLI (= the locked crate),
 #                     Debian's chromium, playwright-core and typescript (npm ci into
-#                     wasm/node_modules; never a browser download)
+#                     wasm/node_modules; never a browser download), and a Python venv
+#                     with laspy + lazrs (PyPI) for the survey tests' reference
 #   make wasm-build   both .wasm builds + wasm-bindgen packages under target/ri-wasm/,
 #                     and the npm package ri-wasm in target/ri-wasm/npm (node + web)
 #   make wasm-serve   build, then serve the page on http://127.0.0.1:8000/
 #   make test-wasm    build, node --test (golden vectors, errors, readers, the npm
-#                     package: npm pack, install, ESM + CommonJS + tsc --strict) and the
-#                     headless-Chromium page test (screenshot in target/ri-wasm/)
+#                     package: npm pack, install, ESM + CommonJS + tsc --strict; the
+#                     survey path against `ri map` and laspy) and the headless-Chromium
+#                     page test (screenshots in target/ri-wasm/). The survey tests need
+#                     ../shared/data/Topography.laz (or RI_SURVEY_LAZ): missing, they fail.
 
 WASM_BINDGEN_VERSION := 0.2.129
 WASM_CARGO_TARGET_DIR := $(or $(CARGO_TARGET_DIR),target)
@@ -18,6 +21,10 @@ WASM_PORT ?= 8000
 # What a browser downloads carries no function-name section (26 KB of the library's
 # 135 KB); the nodejs packages keep it for readable stack traces in test failures.
 WASM_BINDGEN_WEB := wasm-bindgen --target web --remove-name-section --remove-producers-section
+# The survey tests' independent reader: laspy + lazrs (not ri's LAS decoding), pinned.
+WASM_REF_VENV := $(WASM_OUT)/ref-venv
+WASM_REF_PY := $(WASM_REF_VENV)/bin/python
+WASM_REF_PIP := laspy==2.7.0 lazrs==0.8.2 numpy==2.4.6
 
 SETUP_TARGETS += setup-wasm
 TEST_TARGETS += test-wasm
@@ -32,6 +39,9 @@ setup-wasm:
 	fi
 	@command -v chromium >/dev/null || { apt-get update && DEBIAN_FRONTEND=noninteractive apt-get install -y chromium; }
 	@command -v node >/dev/null || { apt-get update && DEBIAN_FRONTEND=noninteractive apt-get install -y nodejs npm; }
+	@[ -x $(WASM_REF_PY) ] || python3 -m venv $(WASM_REF_VENV) || { rm -rf $(WASM_REF_VENV); \
+	  apt-get update && DEBIAN_FRONTEND=noninteractive apt-get install -y python3-venv && python3 -m venv $(WASM_REF_VENV); }
+	@$(WASM_REF_PY) -c 'import laspy, lazrs' 2>/dev/null || $(WASM_REF_PY) -m pip install -q $(WASM_REF_PIP)
 	@cd wasm && if ! node -e 'const lock = require("./package-lock.json").packages; process.exit(["playwright-core", "typescript"].every((p) => require(p + "/package.json").version === lock["node_modules/" + p].version) ? 0 : 1)' 2>/dev/null; then \
 	  npm ci --no-audit --no-fund; \
 	fi
@@ -62,4 +72,6 @@ test-wasm: setup-wasm wasm-build
 	$(CARGO) clippy -p ri-wasm --all-targets --locked --features page -- -D warnings
 	$(CARGO) clippy -p ri-wasm --target $(WASM_TARGET) --locked --features page -- -D warnings
 	$(CARGO) test -p ri-wasm --locked
-	cd wasm && RI_WASM_OUT=$(abspath $(WASM_OUT)) node --test tests/
+	$(CARGO) build -p ri-cli --locked
+	cd wasm && RI_WASM_OUT=$(abspath $(WASM_OUT)) RI_BIN=$(abspath $(WASM_CARGO_TARGET_DIR)/debug/ri) \
+	  RI_REF_PYTHON=$(abspath $(WASM_REF_PY)) node --test tests/

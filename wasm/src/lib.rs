@@ -184,6 +184,12 @@ impl RoughnessGrid {
         self.grid.cell(col, row)
     }
 
+    /// The core grid (the io feature's writers read it).
+    #[cfg_attr(not(feature = "io"), allow(dead_code))]
+    pub(crate) fn core(&self) -> &Grid<Cells> {
+        &self.grid
+    }
+
     fn cell_count(&self) -> usize {
         self.grid.geometry().cell_count()
     }

@@ -5,7 +5,7 @@
 import { after, before, test } from "node:test";
 import assert from "node:assert/strict";
 import { execFileSync } from "node:child_process";
-import { mkdtempSync, rmSync } from "node:fs";
+import { mkdtempSync, readFileSync, rmSync } from "node:fs";
 import { tmpdir } from "node:os";
 import { join } from "node:path";
 
@@ -13,6 +13,7 @@ import { chromium } from "playwright-core";
 
 import { outDir } from "./pkg.mjs";
 import { serve } from "./serve.mjs";
+import { parseCsv, riBin, surveyLaz, surveyReference } from "./survey.mjs";
 
 const chromiumPath = execFileSync("/bin/sh", ["-c", "command -v chromium"]).toString().trim();
 
@@ -89,6 +90,18 @@ async function waitRender(n) {
 }
 
 const text = (sel) => page.locator(sel).innerText();
+
+/** Waits until the page is idle with a drawn map whose fields match `want` (cellSize, …). */
+async function waitMap(want) {
+  await page.waitForFunction(
+    (w) => {
+      const m = window.riDemo.map;
+      return document.body.dataset.status === "ready" && m && Object.entries(w).every(([k, v]) => Math.abs(m[k] - v) < 1e-9);
+    },
+    want,
+    { timeout: 120_000 },
+  );
+}
 
 /** Moves the mouse to the centre of cell (col, row); returns the hover read-out. */
 async function hover(col, row) {
@@ -235,8 +248,13 @@ test("a PLY file: heatmap, hover values and legend match an independent referenc
   await page.setInputFiles("#file", { name: "cells.ply", mimeType: "application/octet-stream", buffer: ply.buffer });
   await waitRender(n);
   assert.match(await text("#source"), new RegExp(`cells\\.ply: PLY, ${ply.count.toLocaleString("en-US")} points`));
-  const g = await page.evaluate(() => ({ cols: window.riDemo.grid.cols, rows: window.riDemo.grid.rows }));
-  assert.deepEqual(g, { cols: 6, rows: 4 });
+  // The page picked a cell size for the file's density; go back to the paper's 0.2 m.
+  await page.click("#paper");
+  await waitMap({ cellSize: 0.2, clearance: 0.09, minPoints: 30 });
+  const g = await page.evaluate(() => ({ cols: window.riDemo.map.cols, rows: window.riDemo.map.rows, corner: window.riDemo.map.cornerM }));
+  // The world lattice: cells [k·0.2, (k + 1)·0.2), so the map starts at (100, 200).
+  assert.deepEqual({ cols: g.cols, rows: g.rows }, { cols: 6, rows: 4 });
+  assert.ok(Math.abs(g.corner[0] - 100) < 1e-9 && Math.abs(g.corner[1] - 200) < 1e-9, `corner ${g.corner}`);
   const h = 0.09;
 
   for (const c of [cells[2 + 6 * 1], cells[5 + 6 * 3], cells[1]]) {
@@ -257,26 +275,24 @@ test("a PLY file: heatmap, hover values and legend match an independent referenc
   await hover(target.col, target.row);
   const hashBefore = await canvasHash();
   await page.focus("#clearance");
-  const m = await rendersNow();
   for (let i = 0; i < 9; i++) await page.keyboard.press("ArrowRight");
-  await waitRender(m + 8);
+  await waitMap({ clearance: 0.18 });
   assert.equal(await text("#clearance-out"), "0.18 m");
   const s = await text("#hover");
   assert.ok(Math.abs(num(/RI ([\d.]+) ·/, s) - ref.std / 0.18) <= 0.0006, `${s} vs ${ref.std / 0.18}`);
   assert.notEqual(await canvasHash(), hashBefore, "the canvas changed with the clearance");
-  assert.match(await text("#timing"), /re-read 6 × 4 cells with the new clearance in [\d.]+ ms \(points kept\)/);
+  assert.match(await text("#timing"), new RegExp(`mapped ${ply.count} of ${ply.count} points into 6 × 4 cells in [\\d.]+ ms`));
 
   // Min points 30 → 45: every 40-point cell becomes invalid, and the legend says so.
   await page.focus("#min-points");
-  const k = await rendersNow();
   for (let i = 0; i < 15; i++) await page.keyboard.press("ArrowRight");
-  await waitRender(k + 14);
+  await waitMap({ minPoints: 45 });
   assert.equal(await text("#legend-min-points"), "45");
   assert.match(await text("#hover"), /no RI: n 40 < 45 points/);
-  const sum = await page.evaluate(() => window.riDemo.grid.summary());
+  const sum = await page.evaluate(() => window.riDemo.map.summary);
   assert.equal(sum.valid, 0);
   for (let i = 0; i < 15; i++) await page.keyboard.press("ArrowLeft");
-  await waitRender(k + 28);
+  await waitMap({ minPoints: 30 });
 
   // The automatic scale tops out at a round number above the largest RI.
   const top = Math.max(...cells.filter((c) => c.n >= 30).map((c) => reference(c.z).std / 0.18));
@@ -311,11 +327,221 @@ test("dropping an XYZ file on the map reads it with the same readers", async () 
   });
   await waitRender(n);
   assert.match(await text("#source"), /^dropped\.xyz: XYZ, 106 points/);
+  await page.click("#paper");
+  await waitMap({ cellSize: 0.2 });
   const s = await hover(1, 0);
-  const h = await page.evaluate(() => window.riDemo.grid.clearance);
+  const h = await page.evaluate(() => window.riDemo.map.clearance);
   const want = (0.01 * Math.sqrt(35 / 34)) / h;
   assert.ok(Math.abs(num(/RI ([\d.]+) ·/, s) - want) <= 0.0006, `${s} vs ${want}`);
   assert.equal(num(/ n (\d+) /, s), 35);
+});
+
+/** Drops a file on the map as a person would (drag and drop), from bytes made here. */
+async function dropFile(name, bytes) {
+  await page.evaluate(
+    ([n, b64]) => {
+      const raw = Uint8Array.from(atob(b64), (c) => c.charCodeAt(0));
+      const dt = new DataTransfer();
+      dt.items.add(new File([raw], n, { type: "application/octet-stream" }));
+      const wrap = document.getElementById("map-wrap");
+      wrap.dispatchEvent(new DragEvent("dragover", { dataTransfer: dt, bubbles: true, cancelable: true }));
+      wrap.dispatchEvent(new DragEvent("drop", { dataTransfer: dt, bubbles: true, cancelable: true }));
+    },
+    [name, Buffer.from(bytes).toString("base64")],
+  );
+}
+
+/** Clicks a save button and returns the downloaded bytes and name. */
+async function saved(button) {
+  const [dl] = await Promise.all([page.waitForEvent("download"), page.click(button)]);
+  return { name: dl.suggestedFilename(), bytes: readFileSync(await dl.path()) };
+}
+
+/** Pixels of the heatmap by class: viridis colours (valid cells), greys, white. */
+function pixelClasses() {
+  return page.evaluate(() => {
+    const c = document.getElementById("map");
+    const d = c.getContext("2d").getImageData(0, 0, c.width, c.height).data;
+    let coloured = 0;
+    let other = 0;
+    for (let i = 0; i < d.length; i += 4) {
+      const [r, g, b] = [d[i], d[i + 1], d[i + 2]];
+      // Greys (empty, too few, background, grid lines over them) have r ≈ g ≈ b.
+      if (Math.max(r, g, b) - Math.min(r, g, b) > 24) coloured += 1;
+      else other += 1;
+    }
+    return { coloured, other };
+  });
+}
+
+const work = mkdtempSync(join(tmpdir(), "ri-page-"));
+after(() => rmSync(work, { recursive: true, force: true }));
+
+function cli(settings, kind) {
+  const out = join(work, `cli.${kind}`);
+  const args = ["map", surveyLaz(), "--cell", String(settings.cell), "--clearance", String(settings.clearance), "--min-points", String(settings.minPoints), "--quiet", `--${kind}`, out];
+  if (kind === "png" && settings.riMax !== undefined) args.push("--ri-max", String(settings.riMax));
+  execFileSync(riBin(), args, { stdio: ["ignore", "ignore", "inherit"] });
+  return readFileSync(out);
+}
+
+test("Topography.laz dropped on the map: a cell size for its density, valid cells drawn, hover = ri map and laspy", async () => {
+  const laz = readFileSync(surveyLaz()); // a missing file fails here, it is never skipped
+  const n = await rendersNow();
+  await dropFile("Topography.laz", laz);
+  await waitRender(n);
+  // 73 403 points over 286 × 286 m: 0.9 points/m², so 2 × 30 points need ≈ 8.2 m cells.
+  assert.match(await text("#source"), /^Topography\.laz: LAZ, 73,403 points, 286 × 286 m \(0\.89\d points\/m², from the header\); cell 8\.00 m suggested/);
+  assert.equal(await text("#cell-size-out"), "8.00 m");
+  const m = await page.evaluate(() => {
+    const m = window.riDemo.map;
+    return { kind: m.kind, cols: m.cols, rows: m.rows, cellSize: m.cellSize, cornerM: m.cornerM, summary: m.summary };
+  });
+  assert.equal(m.kind, "file");
+  assert.equal(m.cellSize, 8);
+  assert.match(await text("#timing"), /^mapped 73,403 of 73,403 points into 37 × 37 cells in [\d.]+ ms$/);
+
+  // The independent reference: laspy reads the points, exact decimals bin them.
+  const ref = surveyReference(surveyLaz(), 8, 30);
+  assert.deepEqual([m.cols, m.rows], [ref.cols, ref.rows]);
+  assert.deepEqual(m.cornerM, ref.cornerM);
+  const refValid = Object.values(ref.cells).filter(([k]) => k >= 30).length;
+  assert.equal(m.summary.valid, refValid);
+  assert.ok(refValid > 1000, `${refValid} valid cells`);
+
+  // Valid cells are drawn: most of the 37 × 37 footprint (520 × 520 px) is coloured.
+  const px = await pixelClasses();
+  assert.ok(px.coloured > 0.7 * 520 * 520, `${px.coloured} coloured pixels`);
+
+  // Hover: the read-out of a valid, a too-few and the corner cell against both references.
+  const csv = parseCsv(cli({ cell: 8, clearance: 0.09, minPoints: 30 }, "csv").toString());
+  const keys = Object.keys(ref.cells);
+  const pick = (pred) => keys.find((k) => pred(ref.cells[k]));
+  const cells = [pick(([k]) => k >= 60), pick(([k]) => k >= 30 && k < 40), pick(([k]) => k > 1 && k < 30), "0,0"].filter(Boolean);
+  assert.ok(cells.length === 4, `cells to hover: ${cells}`);
+  for (const key of cells) {
+    const [col, row] = key.split(",").map(Number);
+    const s = await hover(col, row);
+    const c = csv.get(key);
+    const [nRef, meanRef, stdRef] = ref.cells[key];
+    assert.equal(c.count, nRef, `ri map and laspy agree on the count of ${key}`);
+    const d = await page.evaluate(() => ({ ...document.getElementById("hover").dataset }));
+    // World coordinates of the cell centre, as the CSV has them.
+    assert.equal(Number(d.xM), c.x_m, `x of ${key}`);
+    assert.equal(Number(d.yM), c.y_m, `y of ${key}`);
+    assert.equal(c.x_m, ref.cornerM[0] + (col + 0.5) * 8);
+    assert.match(s, new RegExp(`^cell \\(${col}, ${row}\\) · centre x ${c.x_m} m, y ${c.y_m} m`));
+    assert.ok(Math.abs(num(/mean elevation ([\d.]+) m/, s) - meanRef) <= 0.0005, `${s} vs mean ${meanRef}`);
+    if (nRef >= 30) {
+      assert.equal(num(/ n (\d+) /, s), nRef);
+      assert.equal(num(/RI ([\d.]+) ·/, s), Number(c.ri.toFixed(3)), `${s} vs ri map ${c.ri}`);
+      assert.ok(Math.abs(num(/RI ([\d.]+) ·/, s) - stdRef / 0.09) <= 0.0005, `${s} vs laspy RI ${stdRef / 0.09}`);
+      assert.ok(Math.abs(num(/σ ([\d.]+) mm/, s) - stdRef * 1000) <= 0.05, s);
+      assert.ok(Math.abs(num(/step height ([\d.]+) cm/, s) - 2 * 1.959964 * stdRef * 100) <= 0.06, s);
+    } else {
+      assert.match(s, new RegExp(`no RI: n ${nRef} < 30 points`));
+    }
+  }
+  await page.screenshot({ path: join(outDir, "page-survey.png"), fullPage: true });
+});
+
+test("Topography.laz: the saved CSV and PNG equal `ri map --csv` / `--png` byte for byte, after settings change too", async () => {
+  let f = await saved("#save-csv");
+  assert.equal(f.name, "Topography-cell-8m.csv");
+  assert.ok(f.bytes.equals(cli({ cell: 8, clearance: 0.09, minPoints: 30 }, "csv")), "CSV at 8 m differs from ri map --csv");
+  assert.equal(f.bytes.toString().split("\n")[0], "col,row,x_m,y_m,count,mean_m,std_m,ri,state");
+  // The colour scale: "auto" leaves the PNG's to ri map; a fixed one is its --ri-max.
+  assert.equal(await page.inputValue("#scale"), "auto");
+  f = await saved("#save-png");
+  assert.equal(f.name, "Topography-cell-8m.png");
+  assert.ok(f.bytes.equals(cli({ cell: 8, clearance: 0.09, minPoints: 30 }, "png")), "PNG at 8 m differs from ri map --png");
+  const r = await rendersNow();
+  await page.selectOption("#scale", "1");
+  await waitRender(r);
+  f = await saved("#save-png");
+  assert.ok(f.bytes.equals(cli({ cell: 8, clearance: 0.09, minPoints: 30, riMax: 1 }, "png")), "PNG at 8 m differs from ri map --png --ri-max 1");
+
+  // 8 → 6 → 5 m with the keyboard, clearance 0.09 → 0.12 m, min points 30 → 20.
+  await page.focus("#cell-size");
+  await page.keyboard.press("ArrowLeft");
+  await page.keyboard.press("ArrowLeft");
+  await page.focus("#clearance");
+  for (let i = 0; i < 3; i++) await page.keyboard.press("ArrowRight");
+  await page.focus("#min-points");
+  for (let i = 0; i < 10; i++) await page.keyboard.press("ArrowLeft");
+  await waitMap({ cellSize: 5, clearance: 0.12, minPoints: 20 });
+  f = await saved("#save-csv");
+  assert.ok(f.bytes.equals(cli({ cell: 5, clearance: 0.12, minPoints: 20 }, "csv")), "CSV at 5 m, h 0.12, 20 points differs from ri map --csv");
+});
+
+test("a cell size too small for the page: the error is shown and the map is gone, not stale", async () => {
+  await page.focus("#cell-size");
+  await page.keyboard.press("Home"); // 0.02 m: 14 300² cells
+  await page.waitForFunction(() => document.body.dataset.status === "error");
+  assert.equal(await text("#cell-size-out"), "0.020 m");
+  assert.match(await text("#error"), /^the map would need 14\d{3} × 14\d{3} cells of 0\.02 m .* more than the limit of 4194304: use a larger cell size$/);
+  assert.equal(await page.evaluate(() => window.riDemo.map), null);
+  assert.equal((await pixelClasses()).coloured, 0, "no heatmap pixels left");
+  assert.equal(await page.isDisabled("#save-csv"), true);
+  assert.equal(await text("#summary"), "—");
+  // 0.3 m (953² ≈ 908 000 cells): drawn, but no cell reaches 30 points; the hint is
+  // ri map's, 0.3 · √(20 / 1) = 1.34 m (min points is 20 since the last test), as the
+  // next size the slider offers.
+  for (let i = 0; i < 12; i++) await page.keyboard.press("ArrowRight");
+  await waitMap({ cellSize: 0.3 });
+  assert.equal(await page.isVisible("#error"), false);
+  assert.match(await text("#summary"), /^0 valid, [\d,]+ too few, [\d,]+ empty cells .* no cell reached 20 points \(median 1 per occupied cell\): try a cell of 1\.50 m or larger$/);
+});
+
+test("a broken file replaces the map with its error (never the old map under the new name)", async () => {
+  const laz = readFileSync(surveyLaz());
+  await dropFile("broken.laz", laz.subarray(0, 4000));
+  await page.waitForFunction(() => document.body.dataset.status === "error");
+  assert.match(await text("#error"), /LAZ|LAS/);
+  assert.equal(await text("#source"), "broken.laz: not read");
+  assert.equal(await page.evaluate(() => window.riDemo.map), null);
+  assert.equal((await pixelClasses()).coloured, 0, "no heatmap pixels left");
+  assert.equal(await page.isDisabled("#save-png"), true);
+});
+
+test("a 3-million-point file is read and binned in the worker: progress shown, the page keeps running", async () => {
+  const n = await rendersNow();
+  const ticks = await page.evaluate(async () => {
+    // 3 000 000 points of binary PLY (f32), 36 MB, made here.
+    const count = 3_000_000;
+    const head = new TextEncoder().encode(`ply\nformat binary_little_endian 1.0\nelement vertex ${count}\nproperty float x\nproperty float y\nproperty float z\nend_header\n`);
+    const body = new Float32Array(3 * count);
+    for (let i = 0; i < count; i++) {
+      body[3 * i] = (i % 2000) * 0.05;
+      body[3 * i + 1] = Math.floor(i / 2000) * 0.05;
+      body[3 * i + 2] = (i % 7) * 0.01;
+    }
+    const dt = new DataTransfer();
+    dt.items.add(new File([head, body], "big.ply"));
+    // A 20 ms timer on this thread: it only ticks while the thread is free.
+    let t = 0;
+    const timer = setInterval(() => (t += 1), 20);
+    const start = t;
+    const p0 = window.riDemo.progressEvents;
+    document.getElementById("map-wrap").dispatchEvent(new DragEvent("drop", { dataTransfer: dt, bubbles: true, cancelable: true }));
+    const t0 = performance.now();
+    await new Promise((ok) => {
+      const poll = setInterval(() => {
+        if (document.body.dataset.status === "ready" && window.riDemo.source?.name === "big.ply") {
+          clearInterval(poll);
+          ok();
+        }
+      }, 10);
+    });
+    clearInterval(timer);
+    return { ticks: t - start, ms: performance.now() - t0, progress: window.riDemo.progressEvents - p0 };
+  });
+  assert.ok(await rendersNow() > n);
+  assert.match(await text("#source"), /^big\.ply: PLY, 3,000,000 points/);
+  assert.match(await text("#timing"), /^mapped 3,000,000 of 3,000,000 points/);
+  assert.ok(ticks.progress > 0, "progress reported");
+  // If reading or binning ran on the page's thread the timer could not tick meanwhile.
+  assert.ok(ticks.ticks >= 0.5 * (ticks.ms / 20) - 5, `${ticks.ticks} timer ticks in ${ticks.ms.toFixed(0)} ms`);
 });
 
 test("the console stayed clean", () => {

@@ -1,0 +1,64 @@
+// What the survey tests compare against: the CLI binary, the real survey file and the
+// independent Python reference. Each is required: a missing one is a failure with the
+// command that provides it, never a skipped test.
+import { execFileSync } from "node:child_process";
+import { existsSync } from "node:fs";
+import { dirname, join, resolve } from "node:path";
+import { fileURLToPath } from "node:url";
+
+import { outDir, repoRoot } from "./pkg.mjs";
+
+const here = dirname(fileURLToPath(import.meta.url));
+
+function required(path, what, how) {
+  if (!existsSync(path)) throw new Error(`${what} is missing at ${path}: ${how}`);
+  return path;
+}
+
+/** The `ri` binary (`RI_BIN`, else target/debug/ri). */
+export function riBin() {
+  const p = process.env.RI_BIN ? resolve(process.env.RI_BIN) : join(outDir, "..", "debug", "ri");
+  return required(p, "the ri CLI", "run `make test-wasm` (it builds ri-cli), or set RI_BIN");
+}
+
+/**
+ * The real airborne survey (73 403 points, UTM): `RI_SURVEY_LAZ`, else
+ * ../shared/data/Topography.laz beside the repository (where CI and the developers'
+ * machines have it).
+ */
+export function surveyLaz() {
+  const p = process.env.RI_SURVEY_LAZ ? resolve(process.env.RI_SURVEY_LAZ) : resolve(repoRoot, "..", "shared", "data", "Topography.laz");
+  return required(p, "the survey Topography.laz", "set RI_SURVEY_LAZ to a copy of it");
+}
+
+/** The Python with laspy + lazrs (`RI_REF_PYTHON`, else the venv `make setup-wasm` makes). */
+export function refPython() {
+  const p = process.env.RI_REF_PYTHON ? resolve(process.env.RI_REF_PYTHON) : join(outDir, "ref-venv", "bin", "python");
+  return required(p, "the reference Python (laspy + lazrs)", "run `make setup-wasm`, or set RI_REF_PYTHON");
+}
+
+/** survey_reference.py's map of a LAS/LAZ file: { cornerM, cols, rows, points, cells }. */
+export function surveyReference(file, cellM, minPoints) {
+  const out = execFileSync(refPython(), [join(here, "survey_reference.py"), file, String(cellM), String(minPoints)], {
+    maxBuffer: 256 << 20,
+  });
+  return JSON.parse(out.toString());
+}
+
+const NUMERIC = ["col", "row", "x_m", "y_m", "count", "mean_m", "std_m", "ri"];
+
+/** `ri map --csv` text → Map "col,row" → row object (empty fields → null). */
+export function parseCsv(text) {
+  const lines = text.trimEnd().split("\n");
+  const head = lines[0].split(",");
+  const rows = new Map();
+  for (const line of lines.slice(1)) {
+    const f = line.split(",");
+    const o = {};
+    head.forEach((k, i) => {
+      o[k] = NUMERIC.includes(k) ? (f[i] === "" ? null : Number(f[i])) : f[i];
+    });
+    rows.set(`${o.col},${o.row}`, o);
+  }
+  return rows;
+}
