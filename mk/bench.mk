@@ -23,6 +23,7 @@ BENCH_POINTS ?= 10000000
 setup-bench-core:
 	@command -v python3 >/dev/null || { apt-get update && DEBIAN_FRONTEND=noninteractive apt-get install -y python3; }
 	@command -v node >/dev/null || { apt-get update && DEBIAN_FRONTEND=noninteractive apt-get install -y nodejs; }
+	@command -v size >/dev/null || { apt-get update && DEBIAN_FRONTEND=noninteractive apt-get install -y binutils; }
 	@[ -x $(BENCH_CORE_PY) ] || python3 -m venv $(BENCH_CORE_VENV) || { rm -rf $(BENCH_CORE_VENV); \
 	  apt-get update && DEBIAN_FRONTEND=noninteractive apt-get install -y python3-venv && python3 -m venv $(BENCH_CORE_VENV); }
 	@$(BENCH_CORE_PY) -c 'import numpy, scipy, duckdb, polars' 2>/dev/null || $(BENCH_CORE_PY) -m pip install -q $(BENCH_CORE_PIP)
@@ -31,13 +32,23 @@ setup-bench-core:
 	  $(CARGO) install --locked wasm-bindgen-cli --version $(WASM_BINDGEN_VERSION); \
 	fi
 
+# The firmware images of tests/no-panic/src/bin, at opt-level "s" in a target dir of
+# their own (the no-panic check builds the same sources at opt-level 3).
+BENCH_FOOTPRINT_DIR := $(abspath $(BENCH_CORE_TARGET))/footprint/$(BAREMETAL_TARGET)/release
+
 bench-core: setup-bench-core
 	$(CARGO) build --release --locked -p ri-bench-core
 	$(CARGO) build --release --locked -p ri-wasm --target $(WASM_TARGET)
 	wasm-bindgen --target nodejs --out-dir $(BENCH_CORE_DIR)/wasm-node \
 	  $(BENCH_CORE_TARGET)/$(WASM_TARGET)/release/ri_wasm.wasm
+	cd tests/no-panic && CARGO_PROFILE_RELEASE_OPT_LEVEL=s CARGO_PROFILE_RELEASE_DEBUG=false \
+	  CARGO_TARGET_DIR=$(abspath $(BENCH_CORE_TARGET))/footprint $(CARGO) build --release --locked \
+	  --target $(BAREMETAL_TARGET) --bin footprint --bin footprint_ffi
 	@load=$$(cut -d' ' -f1-3 /proc/loadavg); \
 	$(BENCH_CORE_TARGET)/release/ri-bench-core --dir $(BENCH_CORE_DIR) --points $(BENCH_POINTS) --reps $(BENCH_REPS) && \
 	$(BENCH_CORE_PY) bench/core/peers.py $(BENCH_CORE_DIR) --reps $(BENCH_REPS) && \
 	node bench/core/wasm.mjs $(BENCH_CORE_DIR) $(BENCH_CORE_DIR)/wasm-node --reps $(BENCH_REPS) && \
-	$(BENCH_CORE_PY) bench/core/report.py $(BENCH_CORE_DIR) "$$load" | tee $(BENCH_CORE_DIR)/table.md
+	$(BENCH_CORE_PY) bench/core/report.py $(BENCH_CORE_DIR) "$$load" \
+	  "minimal program (ingest + RI read-out, ri-core)=$(BENCH_FOOTPRINT_DIR)/footprint" \
+	  "the whole no_std C API (libri.a, all 30 functions)=$(BENCH_FOOTPRINT_DIR)/footprint_ffi" \
+	  | tee $(BENCH_CORE_DIR)/table.md

@@ -1,14 +1,27 @@
 """make bench: the table. Reads ri.json (ri-core, the plain read, the SR4000 frame,
-threads), peers.json and wasm.json from DIR, and footprint.json if present; prints a
-Markdown table of points/s and the ratios the issue asks for.
+all cores, stack, bytes per cell), peers.json and wasm.json from DIR; measures the
+firmware ELF files given with --elf (GNU size -A: .text + .rodata, what goes to
+flash besides initialised data); prints Markdown.
 
-    python report.py DIR LOAD_BEFORE
+    python report.py DIR LOAD_BEFORE [--elf LABEL=PATH ...]
 """
 
 import json
 import os
 import platform
+import subprocess
 import sys
+
+
+def flash_bytes(path):
+    """.text + .rodata of an ELF, from binutils' `size -A` (any ELF architecture)."""
+    out = subprocess.run(["size", "-A", path], check=True, capture_output=True, text=True).stdout
+    sections = {}
+    for line in out.splitlines():
+        parts = line.split()
+        if len(parts) >= 2 and parts[0].startswith(".") and parts[1].isdigit():
+            sections[parts[0]] = int(parts[1])
+    return sections.get(".text", 0), sections.get(".rodata", 0), sections.get(".data", 0)
 
 
 def load(dir_, name):
@@ -37,7 +50,7 @@ def mps(points, s):
 def main():
     dir_, load_before = sys.argv[1], sys.argv[2]
     ri, peers, wasm = load(dir_, "ri.json"), load(dir_, "peers.json"), load(dir_, "wasm.json")
-    foot = load(dir_, "footprint.json")
+    elves = [a.split("=", 1) for a in sys.argv[3:] if "=" in a]
     load_after = " ".join(open("/proc/loadavg").read().split()[:3])
     print()
     print(f"Machine: {cpu_model()}, {os.cpu_count()} cores; load average "
@@ -96,12 +109,19 @@ def main():
         w = wasm["grids"]["frame"]["s"] * 1e3
         line += f"; wasm {w:.3f} ms (wasm / native {frame_ms / w:.2f})"
     print(line)
-    if foot:
+    if elves:
         print()
-        print("Firmware footprint (thumbv7em-none-eabihf, opt-level = \"s\", measured by "
-              f"{foot['tool']}):")
-        for k, v in foot["items"].items():
-            print(f"- {k}: {v}")
+        print('Firmware footprint (thumbv7em-none-eabihf, opt-level = "s", LTO; '
+              "`size -A` from GNU binutils on the linked ELF):")
+        for label, path in elves:
+            text, rodata, data = flash_bytes(path)
+            print(f"- {label}: .text {text} B + .rodata {rodata} B = {text + rodata} B "
+                  f"({(text + rodata) / 1024:.1f} KiB); .data {data} B")
+    print(f"- {ri['bytes_per_cell']} bytes per cell (count, shift, mean, M2)")
+    st = ri.get("stack")
+    if st:
+        print(f"- stack, painted (host x86_64 build): ingest {st['ingest_bytes']} B, "
+              f"RI read-out {st['readout_bytes']} B")
 
 
 if __name__ == "__main__":

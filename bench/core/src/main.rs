@@ -269,6 +269,85 @@ fn frame_case(dir: &Path, reps: usize) -> Result<Value, String> {
     }))
 }
 
+/// Bytes of stack painted below the probe's caller: far more than ingest needs.
+const PAINT_BYTES: usize = 256 * 1024;
+const PAINT: u8 = 0xA5;
+
+/// Fills the stack below the caller with [`PAINT`]; returns the lowest painted
+/// address.
+#[inline(never)]
+fn paint_stack() -> usize {
+    let mut buf = [0_u8; PAINT_BYTES];
+    for b in buf.iter_mut() {
+        // SAFETY: a write to a live local; volatile so that it is not elided.
+        unsafe { std::ptr::write_volatile(b, PAINT) };
+    }
+    black_box(&buf).as_ptr() as usize
+}
+
+/// The deepest stack `work` used (bytes below this function's frame), by a painted
+/// stack: paint, run, find the lowest byte that is no longer paint. Reading the
+/// stack below the live frame is outside Rust's rules, but it is what a firmware's
+/// stack watermark does, on a thread of its own with nothing else on it.
+#[inline(never)]
+fn stack_used(work: fn()) -> usize {
+    let top = black_box(0_u8);
+    let top_addr = &top as *const u8 as usize;
+    let low = paint_stack();
+    work();
+    let mut deepest = top_addr;
+    for addr in low..top_addr {
+        // SAFETY: inside this thread's stack (painted above), below the live frame.
+        if unsafe { std::ptr::read_volatile(addr as *const u8) } != PAINT {
+            deepest = addr;
+            break;
+        }
+    }
+    top_addr - deepest
+}
+
+fn frame_grid() -> Result<GridView<'static, Welford>, String> {
+    let cells: &'static mut [Welford] = Box::leak(vec![Welford::EMPTY; 500].into_boxed_slice());
+    GridView::with_storage(cells, 25, 20, Config::PAPER, [0.0, -2.0]).map_err(|e| e.to_string())
+}
+
+/// Stack used by ingest (a frame-sized interleaved buffer, with a transform) and by
+/// the RI read-out, each measured on a fresh thread.
+fn stack_depths() -> Result<Value, String> {
+    fn ingest() {
+        static XYZ: std::sync::OnceLock<Vec<f32>> = std::sync::OnceLock::new();
+        let xyz = XYZ.get_or_init(|| points(&CASES[0], 25_344, 3));
+        if let Ok(mut g) = frame_grid() {
+            if let Ok(p) = Pose::from_translation_rpy([0.1, 0.2, 0.3], 0.01, 0.02, 0.3) {
+                g.set_pose(p);
+            }
+            black_box(g.ingest_xyz(black_box(xyz)).map(|s| s.accepted).unwrap_or(0));
+        }
+    }
+    fn readout() {
+        static RI: std::sync::Mutex<[f32; 500]> = std::sync::Mutex::new([0.0; 500]);
+        if let (Ok(g), Ok(mut ri)) = (frame_grid(), RI.lock()) {
+            black_box(g.write_ri(&mut ri[..]).unwrap_or(0));
+        }
+    }
+    fn nothing() {}
+    let on_thread = |f: fn()| {
+        std::thread::Builder::new()
+            .stack_size(4 * PAINT_BYTES)
+            .spawn(move || stack_used(f))
+            .map_err(|e| e.to_string())?
+            .join()
+            .map_err(|_| "stack probe thread panicked".to_string())
+    };
+    // Warm the lazily made inputs outside the measurement.
+    on_thread(ingest)?;
+    let base = on_thread(nothing)?;
+    let ingest_b = on_thread(ingest)?.saturating_sub(base);
+    let readout_b = on_thread(readout)?.saturating_sub(base);
+    println!("stack (host x86_64, painted): ingest {ingest_b} B, read-out {readout_b} B");
+    Ok(json!({ "ingest_bytes": ingest_b, "readout_bytes": readout_b }))
+}
+
 fn run() -> Result<(), String> {
     let mut dir = PathBuf::from("target/bench-core");
     let mut n = 10_000_000_usize;
@@ -292,6 +371,10 @@ fn run() -> Result<(), String> {
     for case in CASES.iter().filter(|c| wanted(c.name)) {
         grids.insert(case.name.into(), grid_case(&dir, case, n, reps)?);
     }
+    if only.as_deref() == Some("stack") {
+        stack_depths()?;
+        return Ok(());
+    }
     let frame = if wanted("frame") {
         frame_case(&dir, reps)?
     } else {
@@ -300,7 +383,11 @@ fn run() -> Result<(), String> {
     if only.is_some() {
         return Ok(());
     }
-    let out = json!({ "reps": reps, "grids": grids, "frame": frame });
+    let stack = stack_depths()?;
+    let out = json!({
+        "reps": reps, "grids": grids, "frame": frame, "stack": stack,
+        "bytes_per_cell": std::mem::size_of::<Welford>(),
+    });
     fs::write(dir.join("ri.json"), format!("{out:#}")).map_err(|e| e.to_string())?;
     Ok(())
 }
