@@ -321,7 +321,11 @@ fn stack_depths() -> Result<Value, String> {
             if let Ok(p) = Pose::from_translation_rpy([0.1, 0.2, 0.3], 0.01, 0.02, 0.3) {
                 g.set_pose(p);
             }
-            black_box(g.ingest_xyz(black_box(xyz)).map(|s| s.accepted).unwrap_or(0));
+            black_box(
+                g.ingest_xyz(black_box(xyz))
+                    .map(|s| s.accepted)
+                    .unwrap_or(0),
+            );
         }
     }
     fn readout() {
