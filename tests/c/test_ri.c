@@ -896,17 +896,19 @@ static void test_rolling(void)
         CHECK_STATUS(ri_grid_summary(g, &s), RI_STATUS_OK);
         CHECK(s.empty == 12); /* everything scrolled out */
     }
-    /* A scroll whose origin would overflow float is refused and changes nothing. */
+    /* Cells are at most 10 km, so even the farthest scroll from an origin near
+     * FLT_MAX keeps the origin finite; a 1e37 m cell (which once let a scroll
+     * overflow it) is refused up front. */
     CHECK_STATUS(ri_grid_new(1, 1, &c, 3.0e38f, 0.0f, &edge), RI_STATUS_OK);
     if (edge) {
         ri_config huge = c;
         huge.cell_size_m = 1.0e37f;
-        ri_grid_free(edge);
-        edge = NULL;
-        CHECK_STATUS(ri_grid_new(1, 1, &huge, 3.0e38f, 0.0f, &edge), RI_STATUS_OK);
-        CHECK_STATUS(ri_grid_scroll(edge, 10, 0), RI_STATUS_ORIGIN);
+        ri_grid *refused = NULL;
+        CHECK_STATUS(ri_grid_new(1, 1, &huge, 3.0e38f, 0.0f, &refused), RI_STATUS_CELL_SIZE);
+        CHECK(refused == NULL);
+        CHECK_STATUS(ri_grid_scroll(edge, 2147483647, 0), RI_STATUS_OK);
         CHECK_STATUS(ri_grid_geometry(edge, &geo), RI_STATUS_OK);
-        CHECK(geo.origin_m[0] == 3.0e38f);
+        CHECK(isfinite(geo.origin_m[0]));
         ri_grid_free(edge);
     }
     ri_grid_free(g);
