@@ -5,10 +5,16 @@
 #                    file, at a heading it has. python3 standard library only.
 #                    The Rust examples of README and docs/ run as doctests in
 #                    `cargo test --workspace` (ri-core, ri-tests).
+#   make test-bad-input  every row of docs/bad-input.md names a test that exists
 
-TEST_TARGETS += test-docs
+TEST_TARGETS += test-docs test-bad-input
 
-.PHONY: test-docs
+.PHONY: test-docs test-bad-input
 
 test-docs:
 	python3 tests/docs/check_links.py $(CURDIR)
+
+# docs/bad-input.md: at least 30 rows, and every test a row names exists (a renamed
+# or deleted test fails here, so the table cannot drift from the tests).
+test-bad-input:
+	python3 tests/docs/check_bad_input.py $(CURDIR)
