@@ -101,6 +101,12 @@ export interface CloudMapOptions {
   zRange?: [number, number];
   /** Largest map in cells, an integer ≥ 1. Default 4194304 (what a browser tab holds comfortably). */
   maxCells?: number;
+  /**
+   * Roughness about each cell's least-squares plane instead of its mean elevation (σ of
+   * the residuals, n − 3 dof), as `ri map --detrend`: slopes stop counting as rough.
+   * Default false (the paper's RI).
+   */
+  detrend?: boolean;
 }
 
 /** What happened to every point `CloudFile.map` read. pointsIn = nonFinite + elevationOutOfRange + outsideBounds + cellFull + accepted. */
@@ -172,13 +178,14 @@ pub struct SurveySettings {
     pub up_axis: UpAxis,
 }
 
-const SURVEY_KNOWN: [&str; 6] = [
+const SURVEY_KNOWN: [&str; 7] = [
     "cellSize",
     "clearance",
     "minPoints",
     "upAxis",
     "zRange",
     "maxCells",
+    "detrend",
 ];
 
 fn field(o: &JsValue, key: &str) -> JsValue {
@@ -283,8 +290,15 @@ pub fn read_survey_options(options: &JsValue) -> Result<SurveySettings, String> 
             }
         },
     };
+    let detrend = match field(options, "detrend") {
+        v if v.is_undefined() => false,
+        v => v
+            .as_bool()
+            .ok_or_else(|| format!("detrend must be true or false (got {})", describe(&v)))?,
+    };
     Ok(SurveySettings {
         map: MapOptions {
+            detrend,
             cell_size_m,
             clearance_m,
             min_points,
@@ -491,6 +505,7 @@ impl CloudFile {
         Ok(CloudMap {
             map,
             format: self.format,
+            detrended: settings.map.detrend,
         })
     }
 }
@@ -511,6 +526,7 @@ pub fn map_cloud(
 pub struct CloudMap {
     map: SurveyMap,
     format: Format,
+    detrended: bool,
 }
 
 impl CloudMap {
@@ -560,6 +576,12 @@ impl CloudMap {
     #[wasm_bindgen(getter)]
     pub fn format(&self) -> String {
         self.format.name().into()
+    }
+
+    /// Whether σ is about each cell's plane (`detrend: true`) rather than its mean.
+    #[wasm_bindgen(getter)]
+    pub fn detrended(&self) -> bool {
+        self.detrended
     }
 
     /// World `[x, y]` (m, f64) of the outer corner of cell (0, 0): a multiple of the cell size.
@@ -668,19 +690,27 @@ impl CloudMap {
 
 /// Step height (central 95 % band, 3.92 σ) and the upper 95 % confidence bound on the
 /// RI of a survey cell with `n` points and elevation σ `stdM`, for ground clearance
-/// `clearance` — ri-core's formulas, in f64. `undefined` below 2 points or for a σ or
-/// h that is not a finite number ≥ 0 (> 0 for h).
+/// `clearance` — ri-core's formulas, in f64. `detrended`: σ is about the cell's plane,
+/// so the χ² bound has n − 3 degrees of freedom, not n − 1. `undefined` below 2 points
+/// (4 detrended) or for a σ or h that is not a finite number ≥ 0 (> 0 for h).
 #[wasm_bindgen(js_name = surveyCellBands, unchecked_return_type = "CellBands | undefined")]
 pub fn survey_cell_bands(
     n: u32,
     #[wasm_bindgen(js_name = stdM)] std_m: f64,
     clearance: f64,
+    detrended: Option<bool>,
 ) -> JsValue {
     const P: f64 = 0.95;
     let ok =
         n >= 2 && std_m.is_finite() && std_m >= 0.0 && clearance.is_finite() && clearance > 0.0;
     let band = ri_core::stats::central_band_factor(P);
-    let upper = ri_core::stats::std_upper_factor(n, P);
+    // std_upper_factor(m) uses m − 1 dof: m = n − 2 gives the plane fit's n − 3.
+    let dof_points = if detrended.unwrap_or(false) {
+        n.checked_sub(2).filter(|&m| m >= 2)
+    } else {
+        Some(n)
+    };
+    let upper = dof_points.and_then(|m| ri_core::stats::std_upper_factor(m, P));
     match (ok, band, upper) {
         (true, Some(b), Some(u)) => {
             let o = Object::new();

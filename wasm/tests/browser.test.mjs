@@ -105,6 +105,8 @@ async function waitMap(want) {
 
 /** Moves the mouse to the centre of cell (col, row); returns the hover read-out. */
 async function hover(col, row) {
+  // Clicking a control low in the side bar may have scrolled the map out of view.
+  await page.locator("#map").scrollIntoViewIfNeeded();
   const p = await page.evaluate(([c, r]) => window.riDemo.cellCenterClient(c, r), [col, row]);
   await page.mouse.move(p.x, p.y);
   await page.waitForFunction(
@@ -221,7 +223,8 @@ test("the camera mount: the paper preset drives, a folding mount is refused with
   const z = await page.evaluate(() => window.riDemo.source.extrinsics[11]);
   assert.ok(Math.abs(z - 0.3) < 1e-6, `camera height ${z}`);
   // 15° down from 0.3 m: the top row meets the ground beyond the 5 m range. Refused,
-  // with the reason on the page, and the last map stays.
+  // with the reason on the page, and the map is cleared (an error never leaves a map
+  // that belongs to other settings on screen).
   await page.fill("#pitch-deg", "15");
   await page.click("#simulate");
   await page.waitForFunction(() => document.body.dataset.status === "error", null, { timeout: 30_000 });
@@ -229,6 +232,7 @@ test("the camera mount: the paper preset drives, a folding mount is refused with
   assert.match(err, /fold back/);
   assert.match(err, /at least 20\.7° down/);
   assert.match(await text("#source"), /simulated trees/);
+  assert.equal(await page.evaluate(() => window.riDemo.map), null);
   // That error was expected: take it off the console log the last test checks.
   for (let i = consoleErrors.length - 1; i >= 0; i--) {
     if (/fold back/.test(consoleErrors[i])) consoleErrors.splice(i, 1);
@@ -381,6 +385,7 @@ function cli(settings, kind) {
   const out = join(work, `cli.${kind}`);
   const args = ["map", surveyLaz(), "--cell", String(settings.cell), "--clearance", String(settings.clearance), "--min-points", String(settings.minPoints), "--quiet", `--${kind}`, out];
   if (kind === "png" && settings.riMax !== undefined) args.push("--ri-max", String(settings.riMax));
+  if (settings.detrend) args.push("--detrend");
   execFileSync(riBin(), args, { stdio: ["ignore", "ignore", "inherit"] });
   return readFileSync(out);
 }
@@ -472,6 +477,30 @@ test("Topography.laz: the saved CSV and PNG equal `ri map --csv` / `--png` byte 
   await waitMap({ cellSize: 5, clearance: 0.12, minPoints: 20 });
   f = await saved("#save-csv");
   assert.ok(f.bytes.equals(cli({ cell: 5, clearance: 0.12, minPoints: 20 }, "csv")), "CSV at 5 m, h 0.12, 20 points differs from ri map --csv");
+});
+
+test("detrend: the page's map and saved CSV are ri map --detrend's", async () => {
+  const key = await page.evaluate(() => {
+    // The roughest valid cell about its mean: a slope, mostly.
+    const m = window.riDemo.map;
+    let best = -1;
+    for (let i = 0; i < m.riF64.length; i++) if (m.states[i] === 2 && (best < 0 || m.riF64[i] > m.riF64[best])) best = i;
+    return [best % m.cols, Math.floor(best / m.cols)];
+  });
+  const before = num(/RI ([\d.]+) ·/, await hover(...key));
+  assert.equal(await page.isDisabled("#detrend"), false);
+  await page.check("#detrend");
+  await page.waitForFunction(() => document.body.dataset.status === "ready" && window.riDemo.map?.detrended === true);
+  const s = await hover(...key);
+  assert.match(s, /σ [\d.]+ mm about the cell's plane/);
+  const after = num(/RI ([\d.]+) ·/, s);
+  assert.ok(after < before, `detrended RI ${after} < ${before}`);
+  const f = await saved("#save-csv");
+  assert.ok(f.bytes.equals(cli({ cell: 5, clearance: 0.12, minPoints: 20, detrend: true }, "csv")), "CSV differs from ri map --detrend --csv");
+  const csv = parseCsv(f.bytes.toString());
+  assert.equal(Number(csv.get(key.join(",")).ri.toFixed(3)), after);
+  await page.uncheck("#detrend");
+  await page.waitForFunction(() => document.body.dataset.status === "ready" && window.riDemo.map?.detrended === false);
 });
 
 test("a cell size too small for the page: the error is shown and the map is gone, not stale", async () => {

@@ -18,10 +18,11 @@ const work = mkdtempSync(join(tmpdir(), "ri-survey-"));
 process.on("exit", () => rmSync(work, { recursive: true, force: true }));
 
 /** `ri map FILE --csv` (and `--png`) with the given settings; returns the bytes. */
-function cli(file, { cell, clearance = 0.09, minPoints = 30, upAxis = "z", riMax } = {}, png = false) {
+function cli(file, { cell, clearance = 0.09, minPoints = 30, upAxis = "z", riMax, detrend = false } = {}, png = false) {
   const out = join(work, png ? "map.png" : "map.csv");
   const args = ["map", file, "--cell", String(cell), "--clearance", String(clearance), "--min-points", String(minPoints), "--up-axis", upAxis, "--quiet", png ? "--png" : "--csv", out];
   if (riMax !== undefined) args.push("--ri-max", String(riMax));
+  if (detrend) args.push("--detrend");
   execFileSync(riBin(), args, { stdio: ["ignore", "ignore", "inherit"] });
   return readFileSync(out);
 }
@@ -93,6 +94,42 @@ test("Topography.laz: every cell matches laspy + exact decimal binning + an f64 
   assert.equal(st.valid, valid);
   assert.ok(valid > 0.8 * (st.valid + st.tooFew), `${valid} valid of ${st.valid + st.tooFew} occupied`);
   m.free();
+});
+
+test("detrend: σ about each cell's plane, as `ri map --detrend` (byte for byte) and a least-squares reference", () => {
+  const file = new ri.CloudFile(laz(), "Topography.laz");
+  const m = file.map({ cellSize: 8, detrend: true });
+  assert.equal(m.detrended, true);
+  assert.ok(Buffer.from(m.csv()).equals(cli(surveyLaz(), { cell: 8, detrend: true })), "CSV differs from ri map --detrend --csv");
+  const png = Buffer.from(m.png(undefined, "TOPOGRAPHY.LAZ  CELL 8 m  h 0.09 m  DETRENDED"));
+  assert.ok(png.equals(cli(surveyLaz(), { cell: 8, detrend: true }, true)), "PNG differs from ri map --detrend --png");
+  const ref = surveyReference(surveyLaz(), 8, 30, true);
+  const plain = file.map({ cellSize: 8 });
+  const [count, std, stdPlain] = [m.count(), m.stdM(), plain.stdM()];
+  let compared = 0;
+  let flatter = 0;
+  for (const [key, [n, , refStd]] of Object.entries(ref.cells)) {
+    const [col, row] = key.split(",").map(Number);
+    const i = row * m.cols + col;
+    assert.equal(count[i], n);
+    if (n < 30 || refStd === null) continue;
+    // The plane's moments are f32 (ri-core PlaneFit), relative to the cell corner.
+    assert.ok(Math.abs(std[i] - refStd) <= 1e-4 * refStd + 1e-6, `cell ${key}: σ ${std[i]} vs plane fit ${refStd}`);
+    compared += 1;
+    if (std[i] < stdPlain[i]) flatter += 1;
+  }
+  assert.ok(compared > 1000, `${compared} cells compared`);
+  // A hillside: taking the plane out lowers σ in most cells (flat ones can come out a
+  // little higher: n − 3 dof instead of n − 1). Measured: 859 of 1 023.
+  assert.ok(flatter > 0.75 * compared, `${flatter} of ${compared} cells flatter detrended`);
+  throwsError(() => file.map({ detrend: 1 }), /^detrend must be true or false \(got 1\)/);
+  // The bound of a plane fit has n − 3 dof: χ²_{0.05}(27) = 16.1514 (tables).
+  const b = ri.surveyCellBands(30, 0.02, 0.09, true);
+  assert.ok(Math.abs(b.riUpper95 - (0.02 * Math.sqrt(27 / 16.1514)) / 0.09) < 1e-4 * b.riUpper95, `${b.riUpper95}`);
+  assert.equal(ri.surveyCellBands(3, 0.02, 0.09, true), undefined);
+  m.free();
+  plain.free();
+  file.free();
 });
 
 test("the PNG equals `ri map --png` byte for byte", () => {

@@ -37,9 +37,10 @@ export function refPython() {
   return required(p, "the reference Python (laspy + lazrs)", "run `make setup-wasm`, or set RI_REF_PYTHON");
 }
 
-/** survey_reference.py's map of a LAS/LAZ file: { cornerM, cols, rows, points, cells }. */
-export function surveyReference(file, cellM, minPoints) {
-  const out = execFileSync(refPython(), [join(here, "survey_reference.py"), file, String(cellM), String(minPoints)], {
+/** survey_reference.py's map of a LAS/LAZ file: { cornerM, cols, rows, points, cells }; σ about planes with `detrend`. */
+export function surveyReference(file, cellM, minPoints, detrend = false) {
+  const args = [join(here, "survey_reference.py"), file, String(cellM), String(minPoints), ...(detrend ? ["detrend"] : [])];
+  const out = execFileSync(refPython(), args, {
     maxBuffer: 256 << 20,
   });
   return JSON.parse(out.toString());

@@ -248,6 +248,7 @@ async function simulate() {
       },
     };
     $("source").textContent = state.source.label;
+    $("detrend").disabled = true; // the vehicle grid keeps means, not planes
     state.hover = null;
     rebinSim();
   } catch (e) {
@@ -328,7 +329,7 @@ const fileJob = {
   async runMap() {
     const gen = this.generation;
     const s = settings();
-    const options = { cellSize: s.cellSize, clearance: s.clearance, minPoints: s.minPoints, upAxis: $("up-axis").value };
+    const options = { cellSize: s.cellSize, clearance: s.clearance, minPoints: s.minPoints, upAxis: $("up-axis").value, detrend: $("detrend").checked };
     this.mapping = true;
     document.body.dataset.status = "busy";
     clearError();
@@ -361,6 +362,7 @@ function fileReadOut(m) {
     cornerM: m.cornerM,
     clearance: m.clearance,
     minPoints: m.minPoints,
+    detrended: m.detrended,
     ri: m.ri,
     riF64: m.riF64,
     states: m.state,
@@ -404,6 +406,7 @@ async function openFile(file) {
       ` (${suggestion.density.toPrecision(3)} points/m², ${extent.fromHeader ? "from the header" : `scanned in ${ms.toFixed(0)} ms`}); ` +
       `cell ${fmtCell(suggestion.cellSize)} m suggested for about ${2 * settings().minPoints} points a cell`;
     $("source").textContent = state.source.label;
+    $("detrend").disabled = false;
     fileJob.remap();
   } catch (e) {
     if (gen === fileJob.generation) {
@@ -541,9 +544,10 @@ function cellInfo(col, row) {
   if (st === "valid") {
     c.ri = m.riF64[i];
     c.stdM = m.std[i];
-    const b = surveyCellBands(c.n, c.stdM, m.clearance);
-    c.stepHeightM = b.stepHeightM;
-    c.riUpper95 = b.riUpper95;
+    // undefined for a cell too small for the bound (detrended, n < 4).
+    const b = surveyCellBands(c.n, c.stdM, m.clearance, m.detrended);
+    c.stepHeightM = b?.stepHeightM;
+    c.riUpper95 = b?.riUpper95;
   }
   return c;
 }
@@ -561,7 +565,9 @@ function showHover(col, row) {
   const where = `cell (${col}, ${row}) · centre x ${fmtCoord(cx)} m, y ${fmtCoord(cy)} m (x ${span(gx, col)}, y ${span(gy, row)})`;
   let what;
   if (c.state === "valid") {
-    what = `RI ${c.ri.toFixed(3)} · n ${c.n} · step height ${(c.stepHeightM * 100).toFixed(1)} cm (95 %) · σ ${(c.stdM * 1000).toFixed(1)} mm · RI ≤ ${c.riUpper95.toFixed(3)} (95 % conf.)`;
+    const step = c.stepHeightM === undefined ? "" : ` · step height ${(c.stepHeightM * 100).toFixed(1)} cm (95 %)`;
+    const bound = c.riUpper95 === undefined ? "" : ` · RI ≤ ${c.riUpper95.toFixed(3)} (95 % conf.)`;
+    what = `RI ${c.ri.toFixed(3)} · n ${c.n}${step} · σ ${(c.stdM * 1000).toFixed(1)} mm${m.detrended ? " about the cell's plane" : ""}${bound}`;
   } else if (c.state === "tooFew") {
     what = `no RI: n ${c.n} < ${m.minPoints} points`;
   } else {
@@ -606,7 +612,7 @@ function baseName() {
 
 /** The PNG's title, as `ri map --png` writes it for a file. */
 function pngTitle(m) {
-  return `${(state.source?.name ?? "").toUpperCase()}  CELL ${m.cellSize} m  h ${m.clearance} m`;
+  return `${(state.source?.name ?? "").toUpperCase()}  CELL ${m.cellSize} m  h ${m.clearance} m${m.detrended ? "  DETRENDED" : ""}`;
 }
 
 async function save(kind) {
@@ -679,6 +685,7 @@ function wire() {
   };
   slider.addEventListener("input", changed("cell"));
   $("clearance").addEventListener("input", changed("clearance"));
+  $("detrend").addEventListener("change", changed("detrend"));
   $("min-points").addEventListener("input", changed("minPoints"));
   $("up-axis").addEventListener("change", () => {
     // Another up axis is another map: pick a cell size for it again.

@@ -70,6 +70,7 @@ const handlers = {
         cellSize: m.cellSize,
         clearance: m.clearance,
         minPoints: m.minPoints,
+        detrended: m.detrended,
         cornerM: m.cornerM,
         counts: m.counts(),
         stats: m.stats(),
