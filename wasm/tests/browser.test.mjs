@@ -573,6 +573,46 @@ test("a 3-million-point file is read and binned in the worker: progress shown, t
   assert.ok(ticks.ticks >= 0.5 * (ticks.ms / 20) - 5, `${ticks.ticks} timer ticks in ${ticks.ms.toFixed(0)} ms`);
 });
 
+test("a file dropped while another is still being mapped replaces it", async () => {
+  const result = await page.evaluate(async () => {
+    const drop = (file) => {
+      const dt = new DataTransfer();
+      dt.items.add(file);
+      document.getElementById("map-wrap").dispatchEvent(new DragEvent("drop", { dataTransfer: dt, bubbles: true, cancelable: true }));
+    };
+    const count = 2_000_000;
+    const head = new TextEncoder().encode(`ply\nformat binary_little_endian 1.0\nelement vertex ${count}\nproperty float x\nproperty float y\nproperty float z\nend_header\n`);
+    const body = new Float32Array(3 * count).map((_, i) => (i % 3 === 2 ? 0 : (i * 0.618) % 50));
+    drop(new File([head, body], "first.ply"));
+    // As soon as the first file's map has started, the second one.
+    await new Promise((ok) => {
+      const poll = setInterval(() => {
+        if (window.riDemo.source?.name === "first.ply") {
+          clearInterval(poll);
+          ok();
+        }
+      }, 1);
+    });
+    const lines = ["x y z"];
+    for (let k = 0; k < 40; k++) lines.push(`${(5.1 + 0.01 * k).toFixed(2)} 7.3 ${k % 2 ? 0.02 : -0.02}`);
+    drop(new File([lines.join("\n")], "second.xyz"));
+    await new Promise((ok) => {
+      const poll = setInterval(() => {
+        if (document.body.dataset.status !== "busy" && window.riDemo.source?.name === "second.xyz" && window.riDemo.map) {
+          clearInterval(poll);
+          ok();
+        }
+      }, 10);
+    });
+    // Give a late reply for the first file the chance to (wrongly) arrive.
+    await new Promise((ok) => setTimeout(ok, 1500));
+    const m = window.riDemo.map;
+    return { status: document.body.dataset.status, name: window.riDemo.source.name, count: [...m.count].reduce((a, b) => a + b, 0) };
+  });
+  assert.deepEqual(result, { status: "ready", name: "second.xyz", count: 40 });
+  assert.match(await text("#source"), /^second\.xyz: XYZ, 40 points/);
+});
+
 test("the console stayed clean", () => {
   assert.deepEqual(consoleErrors, []);
 });

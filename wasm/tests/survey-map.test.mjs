@@ -163,6 +163,24 @@ test("an XYZ file with every point on a cell edge: the cells above the edges, li
   m.free();
 });
 
+test("upAxis: a y-up file maps as `ri map --up-axis y` does", () => {
+  // The edge file with its y and z columns swapped: y is up.
+  const lines = edgeXyz().toString().trim().split("\n").map((l) => {
+    const [x, y, z] = l.split(" ");
+    return `${x} ${z} ${y}`;
+  });
+  const bytes = Buffer.from(lines.join("\n") + "\n");
+  const path = join(work, "y-up.xyz");
+  writeFileSync(path, bytes);
+  const m = ri.mapCloud(bytes, "y-up.xyz", { cellSize: 0.2, upAxis: "y" });
+  assert.equal(m.counts().accepted, 120);
+  assert.ok(Buffer.from(m.csv()).equals(cli(path, { cell: 0.2, upAxis: "y" })), "CSV differs from ri map --up-axis y");
+  // The elevations are the second column: ±0.03 m about 250 m.
+  const mean = m.meanM().filter((v) => !Number.isNaN(v));
+  assert.ok(mean.length > 0 && mean.every((v) => Math.abs(v - 250) < 0.031), `means ${mean}`);
+  m.free();
+});
+
 test("progress callback: called with (done, total) in the reader's units, ending at total", () => {
   // 300 000 points of PLY (binary, f64): several 65 536-point chunks.
   const n = 300_000;

@@ -344,7 +344,9 @@ const fileJob = {
       if (gen === this.generation && !this.queued) showError(e);
     } finally {
       this.mapping = false;
-      if (this.queued && gen === this.generation) {
+      // Settings (or a new file) that arrived meanwhile: map them now. Whatever
+      // generation queued them is the current one (cancel() clears the queue).
+      if (this.queued && state.source?.kind === "file") {
         this.queued = null;
         this.runMap();
       }
