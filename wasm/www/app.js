@@ -404,8 +404,10 @@ async function openFile(file) {
     setCellSize(suggestion.cellSize);
     updateOutputs();
     const [w, h] = [extent.maxM[0] - extent.minM[0], extent.maxM[1] - extent.minM[1]];
-    state.source.label = `${file.name}: ${opened.format}, ${fmtInt(extent.points)} points, ${fmtInt(Math.round(w))} × ${fmtInt(Math.round(h))} m` +
-      ` (${suggestion.density.toPrecision(3)} points/m², ${extent.fromHeader ? "from the header" : `scanned in ${ms.toFixed(0)} ms`}); ` +
+    const len = (v) => (v >= 100 ? fmtInt(Math.round(v)) : v.toFixed(v >= 10 ? 1 : 2));
+    const density = suggestion.density >= 100 ? fmtInt(Math.round(suggestion.density)) : suggestion.density.toPrecision(3);
+    state.source.label = `${file.name}: ${opened.format}, ${fmtInt(extent.points)} points, ${len(w)} × ${len(h)} m` +
+      ` (${density} points/m², ${extent.fromHeader ? "from the header" : `scanned in ${ms.toFixed(0)} ms`}); ` +
       `cell ${fmtCell(suggestion.cellSize)} m suggested for about ${2 * settings().minPoints} points a cell`;
     $("source").textContent = state.source.label;
     $("detrend").disabled = false;
