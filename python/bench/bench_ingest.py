@@ -63,6 +63,18 @@ def main():
 
     t_ri, g = best(ri_ingest)
     t_np, (n_np, std_np) = best(lambda: numpy_bincount(pts))
+    # The same points in scan order (rows of the sensor or of a LAS file: neighbours
+    # fall in the same cell), which is how real clouds arrive.
+    scan = np.ascontiguousarray(pts[np.lexsort((pts[:, 0], np.floor(pts[:, 1] / CELL)))])
+
+    def ri_scan():
+        g = ri.Grid(COLS, ROWS, cell_size=CELL, origin=(0.0, 0.0), min_points=2)
+        g.ingest(scan)
+        return g
+
+    t_ri_scan, g_scan = best(ri_scan)
+    t_np_scan, (n_scan, _) = best(lambda: numpy_bincount(scan))
+    assert np.array_equal(g_scan.count(), n_scan) and np.array_equal(n_scan, n_np)
     try:
         import scipy  # noqa: F401
 
@@ -75,9 +87,17 @@ def main():
     worst = float(np.nanmax(np.abs(g.std() - std_np)))
     assert worst < 1e-5, f"ri and numpy σ differ by {worst}"
     if std_sp is not None:
+        # scipy puts a float32 point that rounds onto a float64 edge in the other cell;
+        # compare the cells whose counts agree (outside the timing).
+        from scipy.stats import binned_statistic_2d
+
+        edges = [np.arange(COLS + 1) * CELL, np.arange(ROWS + 1) * CELL]
+        n_sp = binned_statistic_2d(pts[:, 0], pts[:, 1], None, "count", bins=edges).statistic.T
+        same = n_sp == n_np
+        assert same.mean() > 0.99, "ri and scipy disagree on most counts"
         n = n_np.astype(np.float64)
         sp = std_sp * np.sqrt(n / (n - 1))
-        assert float(np.nanmax(np.abs(g.std() - sp))) < 1e-5, "ri and scipy σ differ"
+        assert float(np.nanmax(np.abs(g.std() - sp)[same])) < 1e-5, "ri and scipy σ differ"
 
     try:
         from threadpoolctl import threadpool_info
@@ -87,13 +107,17 @@ def main():
         blas = "n/a"
     print(f"{N} points, {COLS} x {ROWS} cells of {CELL} m, best of {REPEATS}; "
           f"numpy {np.__version__}, load {os.getloadavg()[0]:.1f}, blas {blas}")
-    print(f"{'method':34} {'time (ms)':>10} {'Mpoints/s':>10} {'ri is':>8}")
+    print(f"{'random order':34} {'time (ms)':>10} {'Mpoints/s':>10} {'ri is':>8}")
     rows = [("ri.Grid.ingest (float32, C order)", t_ri),
             ("numpy bincount (count, Σz, Σz²)", t_np)]
     if t_sp is not None:
         rows.append(("scipy binned_statistic_2d std", t_sp))
     for name, t in rows:
         print(f"{name:34} {t * 1e3:10.1f} {N / t / 1e6:10.1f} {t / t_ri:7.1f}x")
+    print("scan order")
+    for name, t in [("ri.Grid.ingest (float32, C order)", t_ri_scan),
+                    ("numpy bincount (count, Σz, Σz²)", t_np_scan)]:
+        print(f"{name:34} {t * 1e3:10.1f} {N / t / 1e6:10.1f} {t / t_ri_scan:7.1f}x")
     print(f"worst |σ_ri − σ_numpy| = {worst:.2e} m")
 
 

@@ -252,32 +252,36 @@ fn row_major(a: &ri_core::glam::Affine3A) -> [f32; 16] {
     ]
 }
 
-/// Feeds an `(N, 3)` view to the core without copying it: the C-contiguous and the
-/// Fortran (column-major) layouts as slices, anything else through its strides.
-fn ingest_view<T: Copy>(
-    grid: &mut Grid<Cells>,
-    v: ArrayView2<'_, T>,
-    to_f32: impl Fn(T) -> f32,
-) -> IngestStats {
-    if let Some(s) = v.as_slice() {
-        return grid.ingest_points(
-            s.chunks_exact(3)
-                .map(|p| [to_f32(p[0]), to_f32(p[1]), to_f32(p[2])]),
-        );
+/// Feeds an `(N, 3)` float32 view to the core without copying it: a C-contiguous
+/// array as interleaved xyz, a Fortran-ordered one as three planes, anything else
+/// point by point through its strides.
+fn ingest_f32(grid: &mut Grid<Cells>, v: ArrayView2<'_, f32>) -> IngestStats {
+    if let Some(xyz) = v.as_slice() {
+        // (N, 3) is always a multiple of 3, so this is never refused.
+        if let Ok(stats) = grid.ingest_xyz(xyz) {
+            return stats;
+        }
     }
     let (x, y, z) = (v.column(0), v.column(1), v.column(2));
     if let (Some(x), Some(y), Some(z)) = (x.as_slice(), y.as_slice(), z.as_slice()) {
-        return grid.ingest_points(
-            x.iter()
-                .zip(y)
-                .zip(z)
-                .map(|((x, y), z)| [to_f32(*x), to_f32(*y), to_f32(*z)]),
-        );
+        if let Ok(stats) = grid.ingest_planar(x, y, z) {
+            return stats;
+        }
+    }
+    grid.ingest_points(v.rows().into_iter().map(|p| [p[0], p[1], p[2]]))
+}
+
+/// Feeds an `(N, 3)` float64 view to the core, any layout, narrowing each coordinate
+/// to the grid's f32 as it is read (no float32 copy of the array is made).
+fn ingest_f64(grid: &mut Grid<Cells>, v: ArrayView2<'_, f64>) -> IngestStats {
+    let narrow = |p: &[f64]| [p[0] as f32, p[1] as f32, p[2] as f32];
+    if let Some(xyz) = v.as_slice() {
+        return grid.ingest_points(xyz.chunks_exact(3).map(narrow));
     }
     grid.ingest_points(
         v.rows()
             .into_iter()
-            .map(|p| [to_f32(p[0]), to_f32(p[1]), to_f32(p[2])]),
+            .map(|p| [p[0] as f32, p[1] as f32, p[2] as f32]),
     )
 }
 
@@ -673,11 +677,11 @@ impl PyGrid {
         let stats = if let Ok(a) = arr.cast::<PyArray2<f32>>() {
             let ro = a.try_readonly()?;
             let view = ro.as_array();
-            py.detach(|| ingest_view(grid, view, |v| v))
+            py.detach(|| ingest_f32(grid, view))
         } else if let Ok(a) = arr.cast::<PyArray2<f64>>() {
             let ro = a.try_readonly()?;
             let view = ro.as_array();
-            py.detach(|| ingest_view(grid, view, |v| v as f32))
+            py.detach(|| ingest_f64(grid, view))
         } else {
             return Err(dtype_error(arr));
         };

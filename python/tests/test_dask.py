@@ -45,6 +45,16 @@ def test_generated_survey_tiles(client, tmp_path):
     assert m.counts["accepted"] == len(pts)
     assert_map_equals_cli(m, ri_map_csv(whole, tmp_path, "--cell", "0.5"))
     assert (tmp_path / "mosaic.tif").stat().st_size > 0
+    # A --bounds window, as ri map --bounds: cells snapped outward, the rest counted.
+    b = (273_003.0, 5_274_002.0, 273_015.3, 5_274_011.0)
+    mb = ri.dask.map_tiles(paths, cell_size=0.5, bounds=b, min_points=10, client=client)
+    cli = ri_map_csv(whole, tmp_path, "--cell", "0.5", "--min-points", "10",
+                     "--bounds", ",".join(map(str, b)))
+    assert_map_equals_cli(mb, cli)
+    assert mb.corner == (273_003.0, 5_274_002.0) and mb.shape == (18, 25)
+    inside = (pts[:, 0] >= b[0]) & (pts[:, 0] < b[2]) & (pts[:, 1] >= b[1]) & (pts[:, 1] < b[3])
+    assert mb.counts["accepted"] == inside.sum()
+    assert mb.counts["outside_bounds"] == len(pts) - inside.sum()
     # The same graph on the default client (the one the fixture made current).
     again = ri.dask.map_tiles(paths, cell_size=0.5)
     np.testing.assert_array_equal(again.count(), m.count())
