@@ -275,17 +275,22 @@ const fileJob = {
     this.worker.onmessage = (e) => this.onMessage(e.data);
     this.worker.onerror = (e) => {
       e.preventDefault();
-      // A worker that died (out of memory, say) has lost the file: start a fresh one.
-      const msg = `the file worker stopped${e.message ? `: ${e.message}` : ""}; open the file again`;
-      for (const p of this.pending.values()) p.reject(new Error(msg));
-      this.pending.clear();
-      this.worker.terminate();
-      this.mapping = false;
-      this.queued = null;
-      if (state.source?.kind === "file") state.source = null;
-      this.start();
-      showError(new Error(msg));
+      this.restart(e.message);
     };
+  },
+
+  /** A worker that died (out of memory, a trap) has lost the file: start a fresh one. */
+  restart(why) {
+    const msg = `the file worker stopped${why ? `: ${why}` : ""}; open the file again`;
+    for (const p of this.pending.values()) p.reject(new Error(msg));
+    this.pending.clear();
+    this.worker.terminate();
+    this.mapping = false;
+    this.queued = null;
+    this.generation += 1;
+    if (state.source?.kind === "file") state.source = null;
+    this.start();
+    showError(new Error(msg));
   },
 
   request(type, body = {}, transfer = []) {
@@ -301,6 +306,10 @@ const fileJob = {
       state.progressEvents += 1;
       document.body.dataset.progressEvents = String(state.progressEvents);
       showProgress(msg.stage, msg.done, msg.total);
+      return;
+    }
+    if (msg.type === "error" && msg.fatal) {
+      this.restart(msg.message);
       return;
     }
     const p = this.pending.get(msg.id);

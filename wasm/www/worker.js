@@ -100,6 +100,9 @@ self.onmessage = async (e) => {
     h(msg);
   } catch (err) {
     if (msg.type === "map" || msg.type === "open") dropMap();
-    reply({ type: "error", id: msg.id, request: msg.type, message: err instanceof Error ? err.message : String(err) });
+    // A trap inside the wasm (a Rust panic aborts) leaves the module unusable: say so,
+    // and the page starts a fresh worker.
+    const fatal = err instanceof WebAssembly.RuntimeError;
+    reply({ type: "error", id: msg.id, request: msg.type, fatal, message: err instanceof Error ? err.message : String(err) });
   }
 };
