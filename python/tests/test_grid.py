@@ -342,3 +342,34 @@ def test_ingest_from_threads():
         t.join()
     for g in grids:
         check_against_reference(g, pts, col, row)
+
+
+def test_ingest_releases_the_gil():
+    # While one thread ingests, another keeps running Python: the longest pause the
+    # second thread sees is far below the ingest's duration. (Holding the GIL would
+    # stop it for the whole call.)
+    import time
+
+    rng = np.random.default_rng(13)
+    pts = rng.uniform(0.0, 2.0, (1_000_000, 3)).astype(np.float32)
+    g = grid(origin=(0.0, 0.0))
+    t0 = time.perf_counter()
+    g.ingest(pts)
+    alone_s = time.perf_counter() - t0
+    started = threading.Event()
+    t = threading.Thread(target=lambda: (started.set(), g.ingest(pts)))
+    t.start()
+    started.wait()
+    last = time.perf_counter()
+    longest = 0.0
+    while t.is_alive():
+        now = time.perf_counter()
+        longest = max(longest, now - last)
+        last = now
+    t.join()
+    assert g.count().sum() == 2 * 1_000_000 - 2 * int(
+        ((pts[:, 0] >= COLS * CELL) | (pts[:, 1] >= ROWS * CELL)).sum()
+    )
+    assert alone_s > 0.02, alone_s
+    print(f"ingest alone {alone_s:.3f} s, longest pause of the other thread {longest:.4f} s")
+    assert longest < 0.5 * alone_s, (longest, alone_s)
