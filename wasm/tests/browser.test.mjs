@@ -241,6 +241,42 @@ test("the camera mount: the paper preset drives, a folding mount is refused with
   await page.selectOption("#mount", "default");
 });
 
+test("the simulated map saves as CSV and PNG through ri map's writers", async () => {
+  // Wiring (the writers' numbers are checked against ri map on files): every cell once,
+  // row-major, with the grid's count, state and f32 RI. The refused mount cleared the
+  // map: drive again first.
+  const n = await rendersNow();
+  await page.click("#simulate");
+  await waitRender(n);
+  const f = await saved("#save-csv");
+  assert.equal(f.name, "sim-trees-1-cell-0.3m.csv");
+  const rows = parseCsv(f.bytes.toString());
+  const g = await page.evaluate(() => {
+    const g = window.riDemo.grid;
+    return { cols: g.cols, rows: g.rows, size: g.cellSize, origin: g.origin, count: [...g.counts()], state: [...g.states()], ri: [...g.ri()] };
+  });
+  assert.equal(rows.size, g.cols * g.rows);
+  const words = ["empty", "too_few", "valid"];
+  let valid = 0;
+  for (let row = 0; row < g.rows; row++) {
+    for (let col = 0; col < g.cols; col++) {
+      const i = row * g.cols + col;
+      const r = rows.get(`${col},${row}`);
+      assert.equal(r.count, g.count[i]);
+      assert.equal(r.state, words[g.state[i]]);
+      if (g.state[i] === 2) {
+        valid += 1;
+        assert.equal(Math.fround(r.ri), g.ri[i]);
+      } else assert.equal(r.ri, null);
+    }
+  }
+  assert.ok(valid > 50, `${valid} valid cells`);
+  const r0 = rows.get("0,0");
+  assert.ok(Math.abs(r0.x_m - (g.origin[0] + 0.5 * g.size)) < 1e-6 && Math.abs(r0.y_m - (g.origin[1] + 0.5 * g.size)) < 1e-6);
+  const png = await saved("#save-png");
+  assert.deepEqual([...png.bytes.subarray(0, 8)], [0x89, 0x50, 0x4e, 0x47, 0x0d, 0x0a, 0x1a, 0x0a]);
+});
+
 test("a PLY file: heatmap, hover values and legend match an independent reference", async () => {
   // Back to the paper setting first.
   let n = await rendersNow();

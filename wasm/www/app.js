@@ -184,13 +184,15 @@ function simReadOut() {
   const grid = state.grid;
   const s = grid.summary();
   const [ox, oy] = grid.origin;
+  // The grid holds its settings as f32 (0.30000001…): show and name them as chosen.
+  const chosen = settings();
   state.map = {
     kind: "sim",
     cols: grid.cols,
     rows: grid.rows,
-    cellSize: grid.cellSize,
+    cellSize: chosen.cellSize,
     cornerM: [ox, oy],
-    clearance: grid.clearance,
+    clearance: chosen.clearance,
     minPoints: grid.minPoints,
     ri: grid.ri(),
     states: grid.states(),
