@@ -779,6 +779,35 @@ ri_status ri_grid_new(uint32_t cols,
 void ri_grid_free(struct ri_grid *grid);
 #endif
 
+/**
+ * As `ri_grid_ingest`, on several threads: the points are split into `threads`
+ * contiguous chunks (0: one per core; fewer if a chunk would hold under 65 536
+ * points, so small inputs use one), each chunk fills a temporary grid of the same
+ * geometry, and these are merged into `grid` in chunk order, as `ri_grid_merge`
+ * does; the calling thread takes the first chunk itself. The cells equal a
+ * single-threaded ingest's up to rounding; the stats are the same. Memory: one grid
+ * of `grid`'s size per extra thread, for the call.
+ *
+ * Hosted builds only use threads; the bare-metal library ingests on the calling
+ * thread (it has neither threads nor a heap), so the same code runs on both.
+ *
+ * Errors: those of `ri_grid_ingest`, nothing ingested; `RI_STATUS_OUT_OF_MEMORY`
+ * (a temporary grid could not be allocated), nothing ingested; `RI_STATUS_PANIC`
+ * (a thread could not start or failed): the grid then holds the first chunk only.
+ *
+ * # Safety
+ * As `ri_grid_ingest`; additionally the point buffers must not change during the
+ * call (other threads read them).
+ */
+ri_status ri_grid_ingest_parallel(struct ri_grid *grid,
+                                  const float *x,
+                                  const float *y,
+                                  const float *z,
+                                  size_t n,
+                                  size_t stride_bytes,
+                                  uint32_t threads,
+                                  struct ri_ingest_stats *out_stats);
+
 #ifdef __cplusplus
 }  // extern "C"
 #endif  // __cplusplus

@@ -62,8 +62,12 @@ use ri_core::{
 
 #[cfg(feature = "std")]
 mod heap;
+mod parallel;
 #[cfg(feature = "std")]
 pub use heap::{ri_grid_free, ri_grid_new};
+#[cfg(feature = "std")]
+pub use parallel::threads_for;
+pub use parallel::{ingest_xyz_parallel, ri_grid_ingest_parallel, ParallelIngestError};
 
 /// The result of every fallible call. `RI_STATUS_OK` (0) is success; every other
 /// value names what was wrong, and `ri_status_str` gives a sentence for it.

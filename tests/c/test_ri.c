@@ -952,6 +952,61 @@ static void test_merge(void)
     ri_grid_free(other);
 }
 
+/* ri_grid_ingest_parallel: the golden points repeated 1000 times (enough for several
+ * threads) give the cells ri_grid_ingest gives them, to rounding; the golden points
+ * once (one thread) give the golden grid. */
+static void test_ingest_parallel(void)
+{
+    const golden_case *gc = &golden_cases[0];
+    ri_config cfg = case_config(gc);
+    ri_grid *a = NULL, *b = NULL;
+    ri_ingest_stats st, want;
+    size_t reps = 1000, n = gc->n_points * reps, i, j;
+    float *xyz = malloc(3 * n * sizeof(float));
+    uint32_t ca, cb;
+    CHECK_STATUS(ri_grid_new(gc->cols, gc->rows, &cfg, gc->origin_m[0], gc->origin_m[1], &a),
+                 RI_STATUS_OK);
+    CHECK_STATUS(ri_grid_new(gc->cols, gc->rows, &cfg, gc->origin_m[0], gc->origin_m[1], &b),
+                 RI_STATUS_OK);
+    if (!a || !b || !xyz) {
+        CHECK(!"out of memory");
+        goto done;
+    }
+    CHECK_STATUS(ri_grid_ingest_parallel(a, gc->xyz, gc->xyz + 1, gc->xyz + 2, gc->n_points, 12,
+                                         4, &st),
+                 RI_STATUS_OK);
+    check_cells(a, gc, "ingest_parallel");
+    CHECK_STATUS(ri_grid_ingest_parallel(a, NULL, gc->xyz + 1, gc->xyz + 2, 1, 12, 2, &st),
+                 RI_STATUS_NULL_ARGUMENT);
+    CHECK_STATUS(ri_grid_ingest_parallel(a, gc->xyz, gc->xyz + 1, gc->xyz + 2, 1, 2, 2, &st),
+                 RI_STATUS_STRIDE_TOO_SMALL);
+    CHECK_STATUS(ri_grid_clear(a), RI_STATUS_OK);
+    for (i = 0; i < reps; i++) {
+        memcpy(xyz + 3 * gc->n_points * i, gc->xyz, 3 * gc->n_points * sizeof(float));
+    }
+    CHECK_STATUS(ri_grid_ingest_parallel(a, xyz, xyz + 1, xyz + 2, n, 12, 0, &st), RI_STATUS_OK);
+    CHECK_STATUS(ri_grid_ingest(b, xyz, xyz + 1, xyz + 2, n, 12, &want), RI_STATUS_OK);
+    CHECK(st.accepted == want.accepted && st.out_of_grid == want.out_of_grid &&
+          st.non_finite == want.non_finite && st.points_in == n);
+    for (j = 0; j < gc->rows; j++) {
+        for (i = 0; i < gc->cols; i++) {
+            ri_cell x, y;
+            CHECK_STATUS(ri_grid_cell(a, (uint32_t)i, (uint32_t)j, &x), RI_STATUS_OK);
+            CHECK_STATUS(ri_grid_cell(b, (uint32_t)i, (uint32_t)j, &y), RI_STATUS_OK);
+            ca = x.count;
+            cb = y.count;
+            CHECK(ca == cb);
+            if (x.state == RI_CELL_STATE_VALID) {
+                CHECK(fabsf(x.std_m - y.std_m) <= 1e-4f * y.std_m + 1e-7f);
+            }
+        }
+    }
+done:
+    free(xyz);
+    ri_grid_free(a);
+    ri_grid_free(b);
+}
+
 /* Sorts golden cells by the f64 reference RI, roughest first (qsort comparator). */
 static int by_reference_ri_desc(const void *a, const void *b)
 {
@@ -1027,6 +1082,7 @@ int main(void)
     test_readouts();
     test_rolling();
     test_merge();
+    test_ingest_parallel();
     test_roughest();
     test_golden();
     printf("c-api: %u passed, %u failed\n", passed, failed);

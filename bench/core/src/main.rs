@@ -189,9 +189,33 @@ fn grid_case(dir: &Path, case: &GridCase, n: usize, reps: usize) -> Result<Value
             &mut ri,
         ));
     });
+    // All cores: per-thread grids, merged (ri-ffi's hosted layer over ri-core).
+    let threads = ri::threads_for(n, 0);
+    let t_par = best_of(reps, || {
+        let config = Config {
+            cell_size_m: case.cell_m,
+            min_points: case.min_points,
+            ..Config::PAPER
+        };
+        if let Ok(mut grid) =
+            GridView::with_storage(&mut cells[..], case.cols, case.rows, config, case.origin_m)
+        {
+            black_box(
+                ri::ingest_xyz_parallel(&mut grid, black_box(&xyz), 0)
+                    .map(|s| s.accepted)
+                    .ok(),
+            );
+            let _ = grid.write_ri(&mut ri);
+        }
+    });
     let t_sum = best_of(reps, || {
         black_box(plain_sum(black_box(&xyz)));
     });
+    println!(
+        "{:>5} grid, all {threads} cores: {:.1} M points/s",
+        case.name,
+        n as f64 / t_par.wall_s / 1e6
+    );
     println!(
         "{:>5} grid {}x{}: ri-core {:.1} M points/s ({:.1} by CPU time), plain read {:.1} ({:.1})",
         case.name,
@@ -208,6 +232,7 @@ fn grid_case(dir: &Path, case: &GridCase, n: usize, reps: usize) -> Result<Value
         "xyz": format!("{}.xyz.f32", case.name), "ri": format!("{}.ri.f32", case.name),
         "ri_core_s": t_ri.wall_s, "ri_core_cpu_s": t_ri.cpu_s,
         "plain_read_s": t_sum.wall_s, "plain_read_cpu_s": t_sum.cpu_s,
+        "parallel": { "s": t_par.wall_s, "threads": threads },
     }))
 }
 
