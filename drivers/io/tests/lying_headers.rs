@@ -415,3 +415,38 @@ property float y\nproperty float z\nproperty list uint float extra\nend_header\n
     eprintln!("xyz long line: {r:?}, peak heap {peak}");
     assert!(peak <= bound_bytes(xyz.len()), "xyz: peak heap {peak}");
 }
+
+/// Found by the `readers` fuzz target (its first smoke run): a header-size field of
+/// 33, below the 227 bytes the las crate reads anyway, hid the LASzip VLR from the
+/// chunk-table check (which looked for VLRs at byte 33), and laz then reserved 40 GB
+/// for a lying chunk count. The same for LAS 1.4 EVLRs, which the las crate reads
+/// whatever the header size says.
+#[test]
+fn a_header_size_field_below_the_header_hides_nothing() {
+    let mut f = las_file((1, 2), 1, true, 300);
+    let at = point_offset(&f);
+    let table = u64::from_le_bytes(f[at..at + 8].try_into().unwrap()) as usize;
+    f[table + 4..table + 8].copy_from_slice(&u32::MAX.to_le_bytes());
+    f[94..96].copy_from_slice(&33u16.to_le_bytes());
+    refused(
+        "header size 33, chunk count",
+        &f,
+        Format::Laz,
+        "declares 4294967295 chunks",
+    );
+
+    let mut g = las_file((1, 4), 6, false, 50);
+    let end = g.len() as u64;
+    g[94..96].copy_from_slice(&100u16.to_le_bytes());
+    g[235..243].copy_from_slice(&end.to_le_bytes());
+    g[243..247].copy_from_slice(&1u32.to_le_bytes());
+    let mut evlr = vec![0u8; 60];
+    evlr[20..28].copy_from_slice(&u64::MAX.to_le_bytes());
+    g.extend_from_slice(&evlr);
+    refused(
+        "header size 100, EVLR length",
+        &g,
+        Format::Las,
+        "extended VLR 1 of 1 declares 18446744073709551615 bytes",
+    );
+}

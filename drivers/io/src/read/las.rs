@@ -253,9 +253,11 @@ fn check_evlrs(
     len_bytes: u64,
     format: Format,
 ) -> Result<(), ReadError> {
+    // The las crate reads the EVLR fields of any 1.4 header, whatever its header-size
+    // field says (a fuzzed file with a header size of 33 slipped past a check that
+    // trusted it).
     let minor = head.get(25).copied().unwrap_or(0);
-    let header_size = le_u16(head, 94).unwrap_or(0);
-    if minor < 4 || header_size < 375 {
+    if minor < 4 {
         return Ok(());
     }
     let (Some(mut at), Some(count)) = (le_u64(head, 235), le_u32(head, 243)) else {
@@ -316,8 +318,16 @@ fn check_laszip(
         format,
         detail: format!("the file ends inside its LASzip records ({e})"),
     };
-    // Find the LASzip VLR among the (small, u16-sized) VLRs.
-    let mut at = u64::from(header_size);
+    // Find the LASzip VLR among the (small, u16-sized) VLRs, where the las crate
+    // looks: after the version's own header even if the header-size field is smaller
+    // (a fuzzed header size of 33 hid the VLR from this check, and laz then reserved
+    // 40 GB for the chunk table).
+    let version_header = match head.get(25).copied().unwrap_or(0) {
+        0..=2 => 227,
+        3 => 235,
+        _ => 375,
+    };
+    let mut at = u64::from(header_size.max(version_header));
     let mut laz_vlr = None;
     for _ in 0..count {
         if at.saturating_add(54) > len_bytes {
