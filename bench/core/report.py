@@ -65,7 +65,7 @@ def main():
           "ri-core single-threaded, ingest (transform included) + RI read-out.")
     print()
     head = ["grid", "ri-core", "ri-core (CPU time)", "ri-core, all cores", "plain read (ceiling)",
-            "numpy bincount", "scipy binned_statistic_2d", "DuckDB GROUP BY", "Polars group_by",
+            "numpy bincount", "scipy binned_statistic_dd", "DuckDB GROUP BY", "Polars group_by",
             "wasm (Node)"]
     print("| " + " | ".join(head) + " |")
     print("|" + "---|" * len(head))
