@@ -55,6 +55,10 @@ before(async () => {
   });
   page.on("pageerror", (e) => consoleErrors.push(`page error: ${e.message}`));
   page.on("requestfailed", (r) => consoleErrors.push(`request failed: ${r.url()}`));
+  // Every request the page makes is served (the favicon too: no 404 in the console).
+  page.on("response", (r) => {
+    if (r.status() >= 400) consoleErrors.push(`HTTP ${r.status()} for ${r.url()}`);
+  });
 });
 
 after(async () => {
@@ -647,6 +651,14 @@ test("a file dropped while another is still being mapped replaces it", async () 
   });
   assert.deepEqual(result, { status: "ready", name: "second.xyz", count: 40 });
   assert.match(await text("#source"), /^second\.xyz: XYZ, 40 points/);
+});
+
+test("the favicon is served", async () => {
+  const icon = await page.evaluate(() => document.querySelector('link[rel="icon"]')?.href);
+  assert.ok(icon, "a <link rel=icon>");
+  const r = await page.request.get(icon);
+  assert.equal(r.status(), 200);
+  assert.equal(r.headers()["content-type"], "image/svg+xml");
 });
 
 test("the console stayed clean", () => {
