@@ -291,9 +291,23 @@ impl<S: CellStorage> Grid<S> {
     /// it wrote; fewer than a block means it is the last).
     fn ingest_blocks(&mut self, mut fill: impl FnMut(&mut Block) -> usize) -> IngestStats {
         let mut stats = IngestStats::default();
-        let binner = Binner::new(&self.sensor_to_map, &self.geometry, self.ring);
         let mut input = Block::EMPTY;
         let mut binned = Binned::EMPTY;
+        if self.geometry.cell_count() >= CODE_NEAR_EDGE as usize {
+            // So many cells (2³² − 3 or more, 64 GiB of them) that the codes would be
+            // cell indices: one point at a time, as the division decides.
+            loop {
+                let n = fill(&mut input);
+                let points = input.x.iter().zip(&input.y).zip(&input.z).take(n);
+                for ((&x, &y), &z) in points {
+                    stats += self.ingest_one([x, y, z]);
+                }
+                if n < INGEST_BLOCK {
+                    return stats;
+                }
+            }
+        }
+        let binner = Binner::new(&self.sensor_to_map, &self.geometry, self.ring);
         loop {
             let n = fill(&mut input);
             if n == 0 {
@@ -326,6 +340,37 @@ impl<S: CellStorage> Grid<S> {
             if n < INGEST_BLOCK {
                 break;
             }
+        }
+        stats
+    }
+
+    /// One point, without blocks: the ingest of grids too large for the block codes.
+    fn ingest_one(&mut self, [x, y, z]: [f32; 3]) -> IngestStats {
+        let mut stats = IngestStats {
+            points_in: 1,
+            ..IngestStats::default()
+        };
+        if !(x.is_finite() && y.is_finite() && z.is_finite()) {
+            stats.non_finite = 1;
+            return stats;
+        }
+        let p = self
+            .sensor_to_map
+            .transform_point3a(glam::Vec3A::new(x, y, z));
+        let cell = if p.z.abs() <= ELEVATION_LIMIT_M {
+            self.geometry.cell_of(p.x, p.y)
+        } else {
+            None
+        };
+        let pushed = cell.and_then(|(col, row)| {
+            let index = self.physical_index(col, row);
+            let cell = self.cells.cells_mut().get_mut(index)?;
+            Some(cell.push_point(p))
+        });
+        match pushed {
+            Some(true) => stats.accepted = 1,
+            Some(false) => stats.cell_full = 1,
+            None => stats.out_of_grid = 1,
         }
         stats
     }
@@ -938,5 +983,45 @@ impl<'g> Binner<'g> {
             r -= rows;
         }
         (r * cols + c) as u32
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_huge_grid_path_equals_the_block_path() {
+        // `ingest_one` serves only grids of 2³² − 3 cells or more (64 GiB), which no
+        // test can allocate; on a small grid it must agree with the blocks exactly
+        // (single points: no runs, no merges).
+        let pose = Pose::from_translation_rpy([0.1, -0.2, 0.3], 0.01, 0.02, 0.3).unwrap();
+        let mut a: RiGrid<8, 6> = RiGrid::new(Config::PAPER, [0.0, -0.6]).unwrap();
+        let mut b: RiGrid<8, 6> = RiGrid::new(Config::PAPER, [0.0, -0.6]).unwrap();
+        for g in [&mut a, &mut b] {
+            g.set_pose(pose);
+            assert!(g.scroll(3, -2));
+        }
+        let mut s = 7_u32;
+        let mut next = move || {
+            s = s.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+            (s >> 8) as f32 / (1 << 24) as f32
+        };
+        let (mut sa, mut sb) = (IngestStats::default(), IngestStats::default());
+        for i in 0..5_000 {
+            let p = match i % 50 {
+                0 => [f32::NAN, 0.0, 0.0],
+                1 => [0.5, 0.0, 1e30],
+                _ => [2.0 * next() - 0.2, 1.6 * next() - 0.8, 0.05 * next()],
+            };
+            sa += a.ingest_one(p);
+            sb += b.ingest_points([p]);
+        }
+        assert_eq!(sa, sb);
+        assert!(
+            sa.accepted > 1_000 && sa.non_finite == 100 && sa.out_of_grid > 100,
+            "{sa:?}"
+        );
+        assert!(a.states().eq(b.states()));
     }
 }
