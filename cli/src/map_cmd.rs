@@ -220,25 +220,7 @@ fn print_summary(s: &MapSummary, survey: &SurveyMap) {
         s.threads,
         if s.threads == 1 { "" } else { "s" }
     );
-    let mut rejected = Vec::new();
-    if s.class_filtered > 0 {
-        rejected.push(format!("{} of other classes", s.class_filtered));
-    }
-    if s.non_finite > 0 {
-        rejected.push(format!("{} non-finite", s.non_finite));
-    }
-    if s.elevation_out_of_range > 0 {
-        rejected.push(format!(
-            "{} with elevation outside --z-range (nodata or outliers)",
-            s.elevation_out_of_range
-        ));
-    }
-    if s.out_of_grid > 0 {
-        rejected.push(format!("{} outside --bounds", s.out_of_grid));
-    }
-    if s.cell_full > 0 {
-        rejected.push(format!("{} in full cells", s.cell_full));
-    }
+    let rejected = survey.counts.rejected_words(survey.filtered);
     println!(
         "points     {} accepted{}{}",
         s.accepted,

@@ -54,6 +54,34 @@ pub struct SurveyCounts {
     pub accepted: u64,
 }
 
+impl SurveyCounts {
+    /// Each kind of rejected point with its count, in words a person can act on (the
+    /// option that rejected it), e.g. "3 with elevation outside --z-range";
+    /// `filtered` is the reader's class-filter count.
+    pub fn rejected_words(&self, filtered: u64) -> Vec<String> {
+        let mut parts = Vec::new();
+        if filtered > 0 {
+            parts.push(format!("{filtered} of other classes (--class)"));
+        }
+        if self.non_finite > 0 {
+            parts.push(format!("{} non-finite", self.non_finite));
+        }
+        if self.elevation_out_of_range > 0 {
+            parts.push(format!(
+                "{} with elevation outside --z-range (nodata or outliers)",
+                self.elevation_out_of_range
+            ));
+        }
+        if self.outside_bounds > 0 {
+            parts.push(format!("{} outside --bounds", self.outside_bounds));
+        }
+        if self.cell_full > 0 {
+            parts.push(format!("{} in full cells", self.cell_full));
+        }
+        parts
+    }
+}
+
 impl std::ops::AddAssign for SurveyCounts {
     fn add_assign(&mut self, o: Self) {
         self.points_in += o.points_in;
@@ -164,22 +192,7 @@ fn cells_words(cols: u64, rows: u64) -> String {
 }
 
 fn no_points_words(c: &SurveyCounts, filtered: u64) -> String {
-    let mut parts = Vec::new();
-    if filtered > 0 {
-        parts.push(format!("{filtered} of other classes (--class)"));
-    }
-    if c.non_finite > 0 {
-        parts.push(format!("{} non-finite", c.non_finite));
-    }
-    if c.elevation_out_of_range > 0 {
-        parts.push(format!(
-            "{} with elevation outside --z-range",
-            c.elevation_out_of_range
-        ));
-    }
-    if c.outside_bounds > 0 {
-        parts.push(format!("{} outside --bounds", c.outside_bounds));
-    }
+    let parts = c.rejected_words(filtered);
     if parts.is_empty() {
         "the file holds no points".to_owned()
     } else {
