@@ -1008,7 +1008,9 @@ mod tests {
             (s >> 8) as f32 / (1 << 24) as f32
         };
         let (mut sa, mut sb) = (IngestStats::default(), IngestStats::default());
-        for i in 0..5_000 {
+        // Under Miri each single-point block costs milliseconds.
+        let n = if cfg!(miri) { 500 } else { 5_000 };
+        for i in 0..n {
             let p = match i % 50 {
                 0 => [f32::NAN, 0.0, 0.0],
                 1 => [0.5, 0.0, 1e30],
