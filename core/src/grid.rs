@@ -313,7 +313,7 @@ impl<S: CellStorage> Grid<S> {
             if n == 0 {
                 break;
             }
-            let non_finite = binner.bin_block(&input, &mut binned);
+            let non_finite = binner.bin_block(&input, n, &mut binned);
             let (accepted, full) = S::Cell::push_block(
                 self.cells.cells_mut(),
                 binned.slot.get(..n).unwrap_or(&[]),
@@ -916,19 +916,39 @@ impl<'g> Binner<'g> {
         (outside, near, k)
     }
 
-    /// Bins a whole block (a short block's stale tail too: straight-line code is
-    /// faster than a variable trip count): transform, limits, cell (reciprocal, with
-    /// the division near edges). Writes, per point, the physical cell index or a
-    /// code at or above [`CODE_NEAR_EDGE`] (no cell), and the map-frame coordinates.
-    /// Returns the number of non-finite points.
-    fn bin_block(&self, input: &Block, out: &mut Binned) -> u64 {
+    /// Bins the first `n` points of a block: [`Binner::passes`] over the whole block
+    /// (a constant trip count, which the compiler vectorises best) when it is full,
+    /// over `n` rounded up to 8 otherwise, so that a call with a few points costs a
+    /// few points' work. Lanes past `n` hold stale points and are ignored.
+    fn bin_block(&self, input: &Block, n: usize, out: &mut Binned) -> u64 {
+        if n >= INGEST_BLOCK {
+            self.passes(input, out, INGEST_BLOCK)
+        } else {
+            self.passes(input, out, n.next_multiple_of(8).min(INGEST_BLOCK))
+        }
+    }
+
+    /// The binning of `lanes` points: transform, limits, cell (reciprocal, with the
+    /// division near edges). Writes, per point, the physical cell index or a code at
+    /// or above [`CODE_NEAR_EDGE`] (no cell), and the map-frame coordinates. Returns
+    /// the number of non-finite points.
+    #[inline(always)]
+    fn passes(&self, input: &Block, out: &mut Binned, lanes: usize) -> u64 {
         let mut non_finite = 0_u32;
+        let ix = input.x.get(..lanes).unwrap_or(&[]);
+        let iy = input.y.get(..lanes).unwrap_or(&[]);
+        let iz = input.z.get(..lanes).unwrap_or(&[]);
+        let Binned { slot, x, y, z } = out;
+        let slot = slot.get_mut(..lanes).unwrap_or(&mut []);
+        let x = x.get_mut(..lanes).unwrap_or(&mut []);
+        let y = y.get_mut(..lanes).unwrap_or(&mut []);
+        let z = z.get_mut(..lanes).unwrap_or(&mut []);
         // Two vectorised passes (one would need more than SSE's 16 registers), no
         // branches on the data. First: transform, finite, elevation limit.
-        let lanes = input.x.iter().zip(&input.y).zip(&input.z);
-        let outs = out.slot.iter_mut().zip(out.x.iter_mut());
-        let outs = outs.zip(out.y.iter_mut()).zip(out.z.iter_mut());
-        for (((&x, &y), &z), (((c, mx), my), mz)) in lanes.zip(outs) {
+        let points = ix.iter().zip(iy).zip(iz);
+        let outs = slot.iter_mut().zip(x.iter_mut());
+        let outs = outs.zip(y.iter_mut()).zip(z.iter_mut());
+        for (((&x, &y), &z), (((c, mx), my), mz)) in points.zip(outs) {
             let finite = x.is_finite() & y.is_finite() & z.is_finite();
             let [px, py, pz] = self.transform(x, y, z);
             // A finite but huge input can overflow in the transform; its x, y are
@@ -940,7 +960,7 @@ impl<'g> Binner<'g> {
             (*mx, *my, *mz) = (px, py, pz);
         }
         // Second: the cell.
-        for ((c, &px), &py) in out.slot.iter_mut().zip(&out.x).zip(&out.y) {
+        for ((c, &px), &py) in slot.iter_mut().zip(x.iter()).zip(y.iter()) {
             let qx = (px - self.origin_m[0]) * self.cells_per_m;
             let qy = (py - self.origin_m[1]) * self.cells_per_m;
             let (out_x, near_x, kx) = self.axis(qx, self.out_above[0]);
@@ -958,8 +978,7 @@ impl<'g> Binner<'g> {
             *c = if *c == 0 { v } else { *c };
         }
         // Near an edge the division decides, exactly as `GridGeometry::cell_of`.
-        let points = out.slot.iter_mut().zip(&out.x).zip(&out.y);
-        for ((c, &px), &py) in points {
+        for ((c, &px), &py) in slot.iter_mut().zip(x.iter()).zip(y.iter()) {
             if *c == CODE_NEAR_EDGE {
                 *c = match self.geometry.cell_of(px, py) {
                     Some((col, row)) => self.physical_any(col, row),
