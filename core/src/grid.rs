@@ -1039,8 +1039,9 @@ mod tests {
             sb += b.ingest_points([p]);
         }
         assert_eq!(sa, sb);
+        assert!(sa.accepted as usize > n / 5, "{sa:?}");
         assert!(
-            sa.accepted > 1_000 && sa.non_finite == 100 && sa.out_of_grid > 100,
+            sa.non_finite as usize == n / 50 && sa.out_of_grid as usize > n / 50,
             "{sa:?}"
         );
         assert!(a.states().eq(b.states()));
