@@ -19,7 +19,10 @@ FUZZ_SMOKE_SECONDS ?= 30
 FUZZ_SECONDS ?= 600
 # A file whose header lies about its size must not get a buffer sized from the lie.
 FUZZ_LIMITS := -rss_limit_mb=512 -malloc_limit_mb=256
-FUZZ_CARGO := cd fuzz && $(CARGO) +$(FUZZ_TOOLCHAIN) fuzz
+# The RSS limit counts the whole process: ASan's default 256 MB quarantine of freed
+# memory alone pushed a long single-process run over 512 MB with no input to blame, so
+# the quarantine is kept small (a use-after-free is still caught within it).
+FUZZ_CARGO := cd fuzz && ASAN_OPTIONS=quarantine_size_mb=32 $(CARGO) +$(FUZZ_TOOLCHAIN) fuzz
 
 SETUP_TARGETS += setup-fuzz
 TEST_TARGETS += fuzz-smoke
