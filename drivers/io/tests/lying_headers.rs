@@ -7,62 +7,13 @@
 //! finding. Heap is measured with a counting global allocator in this test binary;
 //! the measured sections run one at a time (a lock).
 
-use std::alloc::{GlobalAlloc, Layout, System};
 use std::io::Cursor;
-use std::sync::atomic::{AtomicUsize, Ordering};
-use std::sync::Mutex;
 
 use ri_io::{read_cloud, Format, ReadError, ReadOptions};
 
-struct Counting;
-
-static CURRENT: AtomicUsize = AtomicUsize::new(0);
-static PEAK: AtomicUsize = AtomicUsize::new(0);
-
-fn grew(bytes: usize) {
-    let now = CURRENT.fetch_add(bytes, Ordering::SeqCst) + bytes;
-    PEAK.fetch_max(now, Ordering::SeqCst);
-}
-
-// SAFETY: every call is forwarded to the system allocator unchanged; the counters only
-// observe sizes.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        // SAFETY: the caller's contract for `alloc` is passed through.
-        let p = unsafe { System.alloc(layout) };
-        if !p.is_null() {
-            grew(layout.size());
-        }
-        p
-    }
-    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
-        // SAFETY: as above.
-        let p = unsafe { System.alloc_zeroed(layout) };
-        if !p.is_null() {
-            grew(layout.size());
-        }
-        p
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        // SAFETY: as above.
-        unsafe { System.dealloc(ptr, layout) };
-        CURRENT.fetch_sub(layout.size(), Ordering::SeqCst);
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        // SAFETY: as above.
-        let p = unsafe { System.realloc(ptr, layout, new_size) };
-        if !p.is_null() {
-            CURRENT.fetch_sub(layout.size(), Ordering::SeqCst);
-            grew(new_size);
-        }
-        p
-    }
-}
-
-#[global_allocator]
-static ALLOCATOR: Counting = Counting;
-
-static MEASURE: Mutex<()> = Mutex::new(());
+#[path = "common/counting_alloc.rs"]
+mod counting_alloc;
+use counting_alloc::peak_during;
 
 /// The allocation bound every reader must keep whatever a header says: a fixed
 /// multiple of the input (the in-memory copy `read_cloud` makes, decoded points at
@@ -74,12 +25,7 @@ fn bound_bytes(input_len: usize) -> usize {
 
 /// Reads `bytes` and returns the result with the peak heap growth while it ran.
 fn read_measured(bytes: &[u8], format: Format) -> (Result<usize, ReadError>, usize) {
-    let _lock = MEASURE.lock().unwrap_or_else(|e| e.into_inner());
-    let base = CURRENT.load(Ordering::SeqCst);
-    PEAK.store(base, Ordering::SeqCst);
-    let r = read_cloud(bytes, format, &ReadOptions::default()).map(|c| c.len());
-    let peak = PEAK.load(Ordering::SeqCst).saturating_sub(base);
-    (r, peak)
+    peak_during(|| read_cloud(bytes, format, &ReadOptions::default()).map(|c| c.len()))
 }
 
 /// The file is refused with an error containing `want`, no parser panicked, and the

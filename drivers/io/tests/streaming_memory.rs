@@ -4,65 +4,15 @@
 //! binary; the measured sections run one at a time (a lock) so other tests' allocations
 //! do not mix in.
 
-use std::alloc::{GlobalAlloc, Layout, System};
 use std::fs::File;
 use std::io::{BufReader, BufWriter, Write};
 use std::path::PathBuf;
-use std::sync::atomic::{AtomicUsize, Ordering};
-use std::sync::Mutex;
 
 use ri_io::{open_source, preferred_chunk_points, read_cloud, Format, ReadError, ReadOptions};
 
-struct Counting;
-
-static CURRENT: AtomicUsize = AtomicUsize::new(0);
-static PEAK: AtomicUsize = AtomicUsize::new(0);
-
-fn grew(bytes: usize) {
-    let now = CURRENT.fetch_add(bytes, Ordering::SeqCst) + bytes;
-    PEAK.fetch_max(now, Ordering::SeqCst);
-}
-
-// SAFETY: every call is forwarded to the system allocator unchanged; the counters only
-// observe sizes.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        // SAFETY: the caller's contract for `alloc` is passed through.
-        let p = unsafe { System.alloc(layout) };
-        if !p.is_null() {
-            grew(layout.size());
-        }
-        p
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        // SAFETY: as above.
-        unsafe { System.dealloc(ptr, layout) };
-        CURRENT.fetch_sub(layout.size(), Ordering::SeqCst);
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        // SAFETY: as above.
-        let p = unsafe { System.realloc(ptr, layout, new_size) };
-        if !p.is_null() {
-            CURRENT.fetch_sub(layout.size(), Ordering::SeqCst);
-            grew(new_size);
-        }
-        p
-    }
-}
-
-#[global_allocator]
-static ALLOCATOR: Counting = Counting;
-
-static MEASURE: Mutex<()> = Mutex::new(());
-
-/// Runs `f` and returns its result with the peak heap growth (bytes) while it ran.
-fn peak_during<T>(f: impl FnOnce() -> T) -> (T, usize) {
-    let base = CURRENT.load(Ordering::SeqCst);
-    PEAK.store(base, Ordering::SeqCst);
-    let r = f();
-    let peak = PEAK.load(Ordering::SeqCst).saturating_sub(base);
-    (r, peak)
-}
+#[path = "common/counting_alloc.rs"]
+mod counting_alloc;
+use counting_alloc::peak_during;
 
 const MB: usize = 1 << 20;
 
@@ -178,7 +128,6 @@ fn check_format(format_name: &str, format: Format, n_small: u64, n_big: u64) {
             format_name,
         );
         let size = std::fs::metadata(&file.0).expect("size").len();
-        let _lock = MEASURE.lock().unwrap_or_else(|e| e.into_inner());
         let (got, peak) = peak_during(|| stream(&file.0, format));
         let (count, sum_z) = got.expect("stream");
         let (want_n, want_sum) = expected(n);
@@ -255,7 +204,6 @@ property float x\nproperty float y\nproperty float z\nend_header\n\0\0\0\0\0\0\0
         ("ply binary", &ply, Format::Ply),
     ];
     for (name, bytes, format) in cases {
-        let _lock = MEASURE.lock().unwrap_or_else(|e| e.into_inner());
         let (r, peak) = peak_during(|| read_cloud(bytes, format, &ReadOptions::default()));
         eprintln!(
             "{name}: {} bytes declaring 2^28 points: {r:?}, peak heap {peak} bytes",
