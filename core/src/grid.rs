@@ -318,14 +318,36 @@ impl<S: CellStorage> Grid<S> {
     where
         I: IntoIterator<Item = [f32; 3]>,
     {
+        self.ingest_points_with(points_sensor_m, S::Cell::push_block)
+    }
+
+    /// [`Grid::ingest_points`] with each block's accepted points handed to
+    /// `push_block` instead of [`Accumulator::push_block`]: the hook through which a
+    /// hosted crate runs the cell update in vector instructions this crate does not
+    /// use (the `ri` crate's AVX-512 code). `push_block` must leave the cells and
+    /// return exactly what [`Accumulator::push_block`] would; the binning, the
+    /// blocks and the stats are this crate's.
+    #[cfg_attr(target_arch = "x86_64", inline(always))]
+    pub fn ingest_points_with<I>(
+        &mut self,
+        points_sensor_m: I,
+        push_block: impl PushBlock<S::Cell>,
+    ) -> IngestStats
+    where
+        I: IntoIterator<Item = [f32; 3]>,
+    {
         let mut points = points_sensor_m.into_iter();
-        self.ingest_blocks(|block| block.fill(&mut points))
+        self.ingest_blocks(|block| block.fill(&mut points), push_block)
     }
 
     /// The ingest loop over blocks that `fill` provides (it returns how many points
     /// it wrote; fewer than a block means it is the last).
     #[cfg_attr(target_arch = "x86_64", inline(always))]
-    fn ingest_blocks(&mut self, mut fill: impl FnMut(&mut Block) -> usize) -> IngestStats {
+    fn ingest_blocks(
+        &mut self,
+        mut fill: impl FnMut(&mut Block) -> usize,
+        push_block: impl PushBlock<S::Cell>,
+    ) -> IngestStats {
         let mut stats = IngestStats::default();
         let mut input = Block::EMPTY;
         let mut binned = Binned::EMPTY;
@@ -350,7 +372,7 @@ impl<S: CellStorage> Grid<S> {
                 break;
             }
             let non_finite = binner.bin_block(&input, n, &mut binned);
-            let (accepted, full) = S::Cell::push_block(
+            let (accepted, full) = push_block(
                 self.cells.cells_mut(),
                 binned.slot.get(..n).unwrap_or(&[]),
                 binned.x.get(..n).unwrap_or(&[]),
@@ -409,11 +431,23 @@ impl<S: CellStorage> Grid<S> {
     /// Adds interleaved `[x0, y0, z0, x1, …]` sensor-frame points (metres).
     #[cfg_attr(target_arch = "x86_64", inline(always))]
     pub fn ingest_xyz(&mut self, xyz_m: &[f32]) -> Result<IngestStats, IngestError> {
+        self.ingest_xyz_with(xyz_m, S::Cell::push_block)
+    }
+
+    /// [`Grid::ingest_xyz`] with the cell update `push_block` (see
+    /// [`Grid::ingest_points_with`]).
+    #[cfg_attr(target_arch = "x86_64", inline(always))]
+    pub fn ingest_xyz_with(
+        &mut self,
+        xyz_m: &[f32],
+        push_block: impl PushBlock<S::Cell>,
+    ) -> Result<IngestStats, IngestError> {
         if xyz_m.len() % 3 != 0 {
             return Err(IngestError::NotMultipleOf3 { len: xyz_m.len() });
         }
         let mut chunks = xyz_m.chunks(3 * INGEST_BLOCK);
-        Ok(self.ingest_blocks(|block| chunks.next().map_or(0, |c| block.fill_xyz(c))))
+        let fill = |block: &mut Block| chunks.next().map_or(0, |c| block.fill_xyz(c));
+        Ok(self.ingest_blocks(fill, push_block))
     }
 
     /// Adds planar sensor-frame points (metres), e.g. the SR4000's x, y, z images.
@@ -423,6 +457,19 @@ impl<S: CellStorage> Grid<S> {
         x_m: &[f32],
         y_m: &[f32],
         z_m: &[f32],
+    ) -> Result<IngestStats, IngestError> {
+        self.ingest_planar_with(x_m, y_m, z_m, S::Cell::push_block)
+    }
+
+    /// [`Grid::ingest_planar`] with the cell update `push_block` (see
+    /// [`Grid::ingest_points_with`]).
+    #[cfg_attr(target_arch = "x86_64", inline(always))]
+    pub fn ingest_planar_with(
+        &mut self,
+        x_m: &[f32],
+        y_m: &[f32],
+        z_m: &[f32],
+        push_block: impl PushBlock<S::Cell>,
     ) -> Result<IngestStats, IngestError> {
         if x_m.len() != y_m.len() || y_m.len() != z_m.len() {
             return Err(IngestError::LengthMismatch {
@@ -435,11 +482,12 @@ impl<S: CellStorage> Grid<S> {
             .chunks(INGEST_BLOCK)
             .zip(y_m.chunks(INGEST_BLOCK))
             .zip(z_m.chunks(INGEST_BLOCK));
-        Ok(self.ingest_blocks(|block| {
+        let fill = |block: &mut Block| {
             chunks
                 .next()
                 .map_or(0, |((x, y), z)| block.fill_planar(x, y, z))
-        }))
+        };
+        Ok(self.ingest_blocks(fill, push_block))
     }
 
     /// Adds `n` points whose x, y, z are native-endian `f32`s found every
@@ -748,6 +796,14 @@ fn ring_add(start: u32, d: i32, len: u32) -> u32 {
     let len = i64::from(len);
     (i64::from(start) + i64::from(d)).rem_euclid(len) as u32
 }
+
+/// A block's cell update, with [`Accumulator::push_block`]'s signature: the cells,
+/// then per point its slot and map-frame x, y, z (metres); returns `(accepted,
+/// cell_full)`. Any function of that signature is one, such as the cell's own
+/// `A::push_block` (a function item: a static call the compiler inlines).
+pub trait PushBlock<A>: Fn(&mut [A], &[u32], &[f32], &[f32], &[f32]) -> (u64, u64) {}
+
+impl<A, F: Fn(&mut [A], &[u32], &[f32], &[f32], &[f32]) -> (u64, u64)> PushBlock<A> for F {}
 
 /// Points per block of the ingest pipeline. 128 points are 1.5 KiB of input and
 /// 2 KiB of accepted points on the stack: enough to amortise the per-block work,

@@ -93,7 +93,8 @@ pub use corridor::{
 pub use frames::{Extrinsics, FrameError, Pose};
 pub use geometry::GridGeometry;
 pub use grid::{
-    CellStorage, Grid, GridSummary, GridView, ReadoutError, RiGrid, RoughCell, ELEVATION_LIMIT_M,
+    CellStorage, Grid, GridSummary, GridView, PushBlock, ReadoutError, RiGrid, RoughCell,
+    ELEVATION_LIMIT_M,
 };
 pub use ingest::{IngestError, IngestStats};
 pub use lattice::{Lattice, LatticeError};

@@ -317,6 +317,29 @@ impl Accumulator for Welford {
         _y_m: &[f32],
         z_m: &[f32],
     ) -> (u64, u64) {
+        Welford::push_block_with(cells, slots, z_m, push_regular)
+    }
+}
+
+impl Welford {
+    /// [`Accumulator::push_block`] with the per-point update of regular blocks
+    /// handed to `regular`: the hook for a hosted crate's vector code (the `ri`
+    /// crate's AVX-512 update), which then shares this function's choice of path.
+    ///
+    /// `regular(cells, slots, z_m, in_cells)` is called only for a block in which
+    /// every slot below `cells.len()` has a finite elevation and differs from the
+    /// slot before it; `in_cells` is the number of such slots (the others are codes:
+    /// no cell). It must do what the portable update does, bit for bit: push each
+    /// point into `cells[slot]` in order with Welford's step ([`Welford::push`]'s
+    /// arithmetic), skip a cell whose count is `u32::MAX`, and return `(accepted,
+    /// cell_full)`.
+    #[cfg_attr(target_arch = "x86_64", inline(always))]
+    pub fn push_block_with(
+        cells: &mut [Self],
+        slots: &[u32],
+        z_m: &[f32],
+        regular: impl FnOnce(&mut [Self], &[u32], &[f32], u64) -> (u64, u64),
+    ) -> (u64, u64) {
         let n = slots.len().min(z_m.len());
         let (slots, z_m) = (slots.get(..n).unwrap_or(&[]), z_m.get(..n).unwrap_or(&[]));
         // Slots at or above `len` are no cell (codes for "no cell" often neighbour
@@ -349,45 +372,51 @@ impl Accumulator for Welford {
         if irregular != 0 {
             return push_runs(cells, slots, z_m);
         }
-        let in_cells = u64::from(in_cells);
-        if len > TOUCH_ABOVE_CELLS {
-            // A grid larger than the cache: touch every cell of the block first. The
-            // loads are independent, so their misses overlap (the updates' chains
-            // would let fewer be in flight); the updates then hit L1. What the loads
-            // find also rules out a full count for the whole block.
-            // (`usize`, so that the index is provably in bounds: no check per slot.)
-            let last = cells.len().saturating_sub(1);
-            // The OR of the counts bounds the largest from above, for one
-            // instruction a cell.
-            let mut most = 0_u32;
-            for &slot in slots {
-                // Codes touch the last cell: no branch on them here.
-                if let Some(cell) = cells.get((slot as usize).min(last)) {
-                    most |= cell.count;
-                }
-            }
-            if u64::from(most) + (slots.len() as u64) < u64::from(u32::MAX) {
-                for (&slot, &z) in slots.iter().zip(z_m) {
-                    if let Some(cell) = cells.get_mut(slot as usize) {
-                        cell.add_unchecked(z);
-                    }
-                }
-                return (in_cells, 0);
+        regular(cells, slots, z_m, u64::from(in_cells))
+    }
+}
+
+/// The portable update of a regular block (see [`Welford::push_block_with`]).
+#[cfg_attr(target_arch = "x86_64", inline(always))]
+fn push_regular(cells: &mut [Welford], slots: &[u32], z_m: &[f32], in_cells: u64) -> (u64, u64) {
+    let len = u32::try_from(cells.len()).unwrap_or(u32::MAX);
+    if len > TOUCH_ABOVE_CELLS {
+        // A grid larger than the cache: touch every cell of the block first. The
+        // loads are independent, so their misses overlap (the updates' chains
+        // would let fewer be in flight); the updates then hit L1. What the loads
+        // find also rules out a full count for the whole block.
+        // (`usize`, so that the index is provably in bounds: no check per slot.)
+        let last = cells.len().saturating_sub(1);
+        // The OR of the counts bounds the largest from above, for one
+        // instruction a cell.
+        let mut most = 0_u32;
+        for &slot in slots {
+            // Codes touch the last cell: no branch on them here.
+            if let Some(cell) = cells.get((slot as usize).min(last)) {
+                most |= cell.count;
             }
         }
-        let mut full = 0_u64;
-        for (&slot, &z) in slots.iter().zip(z_m) {
-            // Besides the codes, every slot is a cell here.
-            if let Some(cell) = cells.get_mut(slot as usize) {
-                if cell.count == u32::MAX {
-                    full += 1;
-                } else {
+        if u64::from(most) + (slots.len() as u64) < u64::from(u32::MAX) {
+            for (&slot, &z) in slots.iter().zip(z_m) {
+                if let Some(cell) = cells.get_mut(slot as usize) {
                     cell.add_unchecked(z);
                 }
             }
+            return (in_cells, 0);
         }
-        (in_cells - full, full)
     }
+    let mut full = 0_u64;
+    for (&slot, &z) in slots.iter().zip(z_m) {
+        // Besides the codes, every slot is a cell here.
+        if let Some(cell) = cells.get_mut(slot as usize) {
+            if cell.count == u32::MAX {
+                full += 1;
+            } else {
+                cell.add_unchecked(z);
+            }
+        }
+    }
+    (in_cells - full, full)
 }
 
 /// Cells (16 B each) above which [`Welford::push_block`] touches a block's cells
