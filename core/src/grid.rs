@@ -318,15 +318,16 @@ impl<S: CellStorage> Grid<S> {
     where
         I: IntoIterator<Item = [f32; 3]>,
     {
-        self.ingest_points_with(points_sensor_m, S::Cell::push_block)
+        self.ingest_points_with(points_sensor_m, CellsOwn)
     }
 
     /// [`Grid::ingest_points`] with each block's accepted points handed to
-    /// `push_block` instead of [`Accumulator::push_block`]: the hook through which a
-    /// hosted crate runs the cell update in vector instructions this crate does not
-    /// use (the `ri` crate's AVX-512 code). `push_block` must leave the cells and
-    /// return exactly what [`Accumulator::push_block`] would; the binning, the
-    /// blocks and the stats are this crate's.
+    /// `push_block` instead of the cell's own [`Accumulator::push_block`]
+    /// ([`CellsOwn`]): the hook through which a hosted crate runs the cell update in
+    /// vector instructions this crate does not use (the `ri` crate's AVX-512 code).
+    /// `push_block` must leave the cells and return exactly what
+    /// [`Accumulator::push_block`] would; the binning, the blocks and the stats are
+    /// this crate's.
     #[cfg_attr(target_arch = "x86_64", inline(always))]
     pub fn ingest_points_with<I>(
         &mut self,
@@ -372,7 +373,7 @@ impl<S: CellStorage> Grid<S> {
                 break;
             }
             let non_finite = binner.bin_block(&input, n, &mut binned);
-            let (accepted, full) = push_block(
+            let (accepted, full) = push_block.push_block(
                 self.cells.cells_mut(),
                 binned.slot.get(..n).unwrap_or(&[]),
                 binned.x.get(..n).unwrap_or(&[]),
@@ -431,7 +432,7 @@ impl<S: CellStorage> Grid<S> {
     /// Adds interleaved `[x0, y0, z0, x1, …]` sensor-frame points (metres).
     #[cfg_attr(target_arch = "x86_64", inline(always))]
     pub fn ingest_xyz(&mut self, xyz_m: &[f32]) -> Result<IngestStats, IngestError> {
-        self.ingest_xyz_with(xyz_m, S::Cell::push_block)
+        self.ingest_xyz_with(xyz_m, CellsOwn)
     }
 
     /// [`Grid::ingest_xyz`] with the cell update `push_block` (see
@@ -458,7 +459,7 @@ impl<S: CellStorage> Grid<S> {
         y_m: &[f32],
         z_m: &[f32],
     ) -> Result<IngestStats, IngestError> {
-        self.ingest_planar_with(x_m, y_m, z_m, S::Cell::push_block)
+        self.ingest_planar_with(x_m, y_m, z_m, CellsOwn)
     }
 
     /// [`Grid::ingest_planar`] with the cell update `push_block` (see
@@ -797,13 +798,42 @@ fn ring_add(start: u32, d: i32, len: u32) -> u32 {
     (i64::from(start) + i64::from(d)).rem_euclid(len) as u32
 }
 
-/// A block's cell update, with [`Accumulator::push_block`]'s signature: the cells,
-/// then per point its slot and map-frame x, y, z (metres); returns `(accepted,
-/// cell_full)`. Any function of that signature is one, such as the cell's own
-/// `A::push_block` (a function item: a static call the compiler inlines).
-pub trait PushBlock<A>: Fn(&mut [A], &[u32], &[f32], &[f32], &[f32]) -> (u64, u64) {}
+/// A block's cell update, as the grid's ingest hands it the accepted points of a
+/// block (see [`Grid::ingest_points_with`]). [`CellsOwn`] is the cell's own.
+pub trait PushBlock<A> {
+    /// [`Accumulator::push_block`]'s contract: point `i` goes to `cells[slots[i]]`
+    /// (a slot outside `cells` is no cell), in order; returns `(accepted,
+    /// cell_full)`.
+    fn push_block(
+        &self,
+        cells: &mut [A],
+        slots: &[u32],
+        x_m: &[f32],
+        y_m: &[f32],
+        z_m: &[f32],
+    ) -> (u64, u64);
+}
 
-impl<A, F: Fn(&mut [A], &[u32], &[f32], &[f32], &[f32]) -> (u64, u64)> PushBlock<A> for F {}
+/// The cell's own block update, [`Accumulator::push_block`]: what every ingest form
+/// without `_with` uses.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct CellsOwn;
+
+impl<A: Accumulator> PushBlock<A> for CellsOwn {
+    // A trait method called statically, so it inlines into the ingest (and, on
+    // x86-64, with it into a caller compiled for wider vectors).
+    #[cfg_attr(target_arch = "x86_64", inline(always))]
+    fn push_block(
+        &self,
+        cells: &mut [A],
+        slots: &[u32],
+        x_m: &[f32],
+        y_m: &[f32],
+        z_m: &[f32],
+    ) -> (u64, u64) {
+        A::push_block(cells, slots, x_m, y_m, z_m)
+    }
+}
 
 /// Points per block of the ingest pipeline. 128 points are 1.5 KiB of input and
 /// 2 KiB of accepted points on the stack: enough to amortise the per-block work,

@@ -93,7 +93,7 @@ pub use corridor::{
 pub use frames::{Extrinsics, FrameError, Pose};
 pub use geometry::GridGeometry;
 pub use grid::{
-    CellStorage, Grid, GridSummary, GridView, PushBlock, ReadoutError, RiGrid, RoughCell,
+    CellStorage, CellsOwn, Grid, GridSummary, GridView, PushBlock, ReadoutError, RiGrid, RoughCell,
     ELEVATION_LIMIT_M,
 };
 pub use ingest::{IngestError, IngestStats};
@@ -102,7 +102,7 @@ pub use noise::RangeNoise;
 pub use plane::{PlaneFit, PlaneFitParts};
 pub use speed::{SpeedBreakpoint, SpeedTable, SpeedTableError};
 pub use tracked::{Forgetting, FrameEnd, TrackError, Tracked, TrackedParts, TrackedPartsError};
-pub use welford::{Accumulator, Welford, Welford64};
+pub use welford::{Accumulator, BlockOutcome, Welford, Welford64};
 
 /// Re-export of `glam`, so callers can build transforms without pinning it themselves.
 pub use glam;

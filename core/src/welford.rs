@@ -317,29 +317,32 @@ impl Accumulator for Welford {
         _y_m: &[f32],
         z_m: &[f32],
     ) -> (u64, u64) {
-        Welford::push_block_with(cells, slots, z_m, push_regular)
+        match Welford::push_block_unless_scattered(cells, slots, z_m) {
+            BlockOutcome::Pushed(accepted, full) => (accepted, full),
+            BlockOutcome::Scattered { in_cells } => push_scattered(cells, slots, z_m, in_cells),
+        }
     }
 }
 
 impl Welford {
-    /// [`Accumulator::push_block`] with the per-point update of regular blocks
-    /// handed to `regular`: the hook for a hosted crate's vector code (the `ri`
+    /// [`Accumulator::push_block`] for every block but a scattered one, which it
+    /// leaves to the caller: the hook for a hosted crate's vector code (the `ri`
     /// crate's AVX-512 update), which then shares this function's choice of path.
     ///
-    /// `regular(cells, slots, z_m, in_cells)` is called only for a block in which
-    /// every slot below `cells.len()` has a finite elevation and differs from the
-    /// slot before it; `in_cells` is the number of such slots (the others are codes:
-    /// no cell). It must do what the portable update does, bit for bit: push each
-    /// point into `cells[slot]` in order with Welford's step ([`Welford::push`]'s
-    /// arithmetic), skip a cell whose count is `u32::MAX`, and return `(accepted,
-    /// cell_full)`.
+    /// A block is scattered when every slot below `cells.len()` has a finite
+    /// elevation and differs from the slot before it. For such a block nothing is
+    /// done, and the caller must do what the portable update does, bit for bit: push
+    /// each point into `cells[slot]` in order with Welford's step ([`Welford::push`]'s
+    /// arithmetic), skip a cell whose count is `u32::MAX`, and count `(accepted,
+    /// cell_full)`. Any other block (runs of one cell, a non-finite elevation) is
+    /// pushed here.
     #[cfg_attr(target_arch = "x86_64", inline(always))]
-    pub fn push_block_with(
+    pub fn push_block_unless_scattered(
         cells: &mut [Self],
         slots: &[u32],
         z_m: &[f32],
-        regular: impl FnOnce(&mut [Self], &[u32], &[f32], u64) -> (u64, u64),
-    ) -> (u64, u64) {
+    ) -> BlockOutcome {
+        let pushed = |(accepted, full)| BlockOutcome::Pushed(accepted, full);
         let n = slots.len().min(z_m.len());
         let (slots, z_m) = (slots.get(..n).unwrap_or(&[]), z_m.get(..n).unwrap_or(&[]));
         // Slots at or above `len` are no cell (codes for "no cell" often neighbour
@@ -349,16 +352,16 @@ impl Welford {
         // A block that starts with a run (a camera row) has runs: skip the scans.
         if let [a, b, ..] = *slots {
             if a == b && a < len {
-                return push_runs(cells, slots, z_m);
+                return pushed(push_runs(cells, slots, z_m));
             }
         }
         // One scan, in 32-bit lanes (a count in `u32`: a call of 2³² points or more
         // takes the run path, which takes any length).
         let (Some((&last, firsts)), Some(&last_z)) = (slots.split_last(), z_m.last()) else {
-            return (0, 0);
+            return pushed((0, 0));
         };
         if u32::try_from(slots.len()).is_err() {
-            return push_runs(cells, slots, z_m);
+            return pushed(push_runs(cells, slots, z_m));
         }
         let last_cell = last < len;
         let mut in_cells = u32::from(last_cell);
@@ -370,15 +373,31 @@ impl Welford {
             irregular |= u32::from(cell & (!z.is_finite() | (slot == next)));
         }
         if irregular != 0 {
-            return push_runs(cells, slots, z_m);
+            return pushed(push_runs(cells, slots, z_m));
         }
-        regular(cells, slots, z_m, u64::from(in_cells))
+        BlockOutcome::Scattered {
+            in_cells: u64::from(in_cells),
+        }
     }
 }
 
-/// The portable update of a regular block (see [`Welford::push_block_with`]).
+/// What [`Welford::push_block_unless_scattered`] did with a block.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum BlockOutcome {
+    /// Pushed (runs of one cell, or a non-finite elevation): `(accepted, cell_full)`.
+    Pushed(u64, u64),
+    /// Scattered, and nothing done: `in_cells` of its slots are cells (the others
+    /// are codes, no cell); the caller pushes it point by point.
+    Scattered {
+        /// Slots below the cell count.
+        in_cells: u64,
+    },
+}
+
+/// The portable update of a scattered block (see
+/// [`Welford::push_block_unless_scattered`]).
 #[cfg_attr(target_arch = "x86_64", inline(always))]
-fn push_regular(cells: &mut [Welford], slots: &[u32], z_m: &[f32], in_cells: u64) -> (u64, u64) {
+fn push_scattered(cells: &mut [Welford], slots: &[u32], z_m: &[f32], in_cells: u64) -> (u64, u64) {
     let len = u32::try_from(cells.len()).unwrap_or(u32::MAX);
     if len > TOUCH_ABOVE_CELLS {
         // A grid larger than the cache: touch every cell of the block first. The
