@@ -87,7 +87,7 @@ pub(crate) fn check_handle<H: Handle>(grid: *const H) -> Result<(), ri_status> {
     if grid.is_null() {
         return Err(ri_status::NullArgument);
     }
-    if (grid as usize) % align_of::<H>() != 0 {
+    if !(grid as usize).is_multiple_of(align_of::<H>()) {
         return Err(ri_status::InvalidGrid);
     }
     // SAFETY: the exports' contract makes a non-NULL handle point to at least a
@@ -148,7 +148,7 @@ pub(crate) unsafe fn place_grid<H: Handle>(
     config.validate()?;
     GridGeometry::new(cols, rows, config.cell_size_m, origin_m)?;
     let needed = storage_bytes::<H>(cols, rows)?;
-    if (storage as usize) % RI_GRID_ALIGN != 0 {
+    if !(storage as usize).is_multiple_of(RI_GRID_ALIGN) {
         return Err(ri_status::StorageMisaligned);
     }
     if storage_size < needed {

@@ -61,6 +61,8 @@ use ri_core::{
 };
 
 mod advice;
+#[cfg(all(feature = "std", target_arch = "x86_64", not(miri)))]
+mod avx512;
 mod handle;
 #[cfg(feature = "std")]
 mod heap;
@@ -74,7 +76,9 @@ pub use heap::{ri_grid_free, ri_grid_new, ri_tracked_grid_free, ri_tracked_grid_
 pub use parallel::threads_for;
 pub use parallel::{ingest_xyz_parallel, ri_grid_ingest_parallel, ParallelIngestError};
 pub use tracked::*;
-pub use wide::{ingest_isa, ingest_planar, ingest_points, ingest_xyz, ingest_xyz_as, IngestIsa};
+pub use wide::{
+    ingest_isa, ingest_planar, ingest_points, ingest_xyz, ingest_xyz_as, IngestIsa, WideCell,
+};
 
 use handle::{
     copy_out, grid_mut, grid_ref, ingest_args, set_matrix, storage_bytes, Handle, Layout, Placed,
@@ -325,7 +329,7 @@ impl Handle for ri_grid {
 const _: () = {
     assert!(align_of::<ri_grid>() <= RI_GRID_ALIGN);
     assert!(core::mem::offset_of!(ri_grid, placed) == 0);
-    assert!(RI_GRID_ALIGN % align_of::<Welford>() == 0);
+    assert!(RI_GRID_ALIGN.is_multiple_of(align_of::<Welford>()));
     assert!(CellKind::Empty as u32 == ri_cell_state::Empty as u32);
     assert!(CellKind::TooFew as u32 == ri_cell_state::TooFew as u32);
     assert!(CellKind::Valid as u32 == ri_cell_state::Valid as u32);

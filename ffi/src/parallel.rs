@@ -67,7 +67,7 @@ pub fn ingest_xyz_parallel<S: CellStorage<Cell = ri_core::Welford>>(
     xyz_m: &[f32],
     threads: usize,
 ) -> Result<IngestStats, ParallelIngestError> {
-    if xyz_m.len() % 3 != 0 {
+    if !xyz_m.len().is_multiple_of(3) {
         return Err(ParallelIngestError::NotMultipleOf3);
     }
     #[cfg(feature = "std")]

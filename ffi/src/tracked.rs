@@ -95,7 +95,7 @@ impl Handle for ri_tracked_grid {
 const _: () = {
     assert!(align_of::<ri_tracked_grid>() <= RI_GRID_ALIGN);
     assert!(core::mem::offset_of!(ri_tracked_grid, placed) == 0);
-    assert!(RI_GRID_ALIGN % align_of::<Tracked>() == 0);
+    assert!(RI_GRID_ALIGN.is_multiple_of(align_of::<Tracked>()));
 };
 
 impl From<TrackError> for ri_status {

@@ -15,9 +15,17 @@
 //! `fma` changes no rounding (the tests below compare every cell's bits with the
 //! portable path's). Only speed differs.
 
-use ri_core::{CellStorage, Grid, IngestError, IngestStats};
+use ri_core::{CellStorage, Grid, IngestError, IngestStats, PushBlock};
 
+#[cfg(all(feature = "std", target_arch = "x86_64", not(miri)))]
+pub use crate::avx512::WideCell;
 use crate::StridedPoints;
+
+/// Elsewhere no cell has AVX-512 code: the bound every cell meets.
+#[cfg(not(all(feature = "std", target_arch = "x86_64", not(miri))))]
+pub trait WideCell: ri_core::Accumulator {}
+#[cfg(not(all(feature = "std", target_arch = "x86_64", not(miri))))]
+impl<A: ri_core::Accumulator> WideCell for A {}
 
 /// Which code the dispatched ingest forms ([`ingest_xyz`] and its siblings) run.
 /// Non-exhaustive: a wider one (AVX-512) may follow.
@@ -28,16 +36,31 @@ pub enum IngestIsa {
     Baseline,
     /// Compiled for AVX2 (x86-64-v3), taken when the CPU has AVX2 and FMA.
     Avx2,
+    /// Compiled for AVX-512 (x86-64-v4: F, CD, BW, DQ, VL, with AVX2 and FMA), the
+    /// Welford cell's update sixteen points at a time (see `avx512.rs`); taken when
+    /// the CPU has them all.
+    Avx512,
 }
 
-/// The code the dispatched ingest forms take on this machine: [`IngestIsa::Avx2`] on
-/// an x86-64 host whose CPU has AVX2 and FMA (with the `std` feature, not under
-/// Miri), [`IngestIsa::Baseline`] elsewhere.
+/// The code the dispatched ingest forms take on this machine, on an x86-64 host
+/// (with the `std` feature, not under Miri): [`IngestIsa::Avx512`] where the CPU has
+/// x86-64-v4's AVX-512 set, else [`IngestIsa::Avx2`] where it has AVX2 and FMA;
+/// [`IngestIsa::Baseline`] elsewhere.
 pub fn ingest_isa() -> IngestIsa {
     #[cfg(all(feature = "std", target_arch = "x86_64", not(miri)))]
     {
-        if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
-            return IngestIsa::Avx2;
+        use std::is_x86_feature_detected as has;
+        if has!("avx2") && has!("fma") {
+            let v4 = has!("avx512f")
+                && has!("avx512cd")
+                && has!("avx512bw")
+                && has!("avx512dq")
+                && has!("avx512vl");
+            return if v4 {
+                IngestIsa::Avx512
+            } else {
+                IngestIsa::Avx2
+            };
         }
     }
     IngestIsa::Baseline
@@ -51,6 +74,12 @@ pub(crate) trait Job {
     type Out;
     /// The call.
     fn run(self) -> Self::Out;
+    /// The call with the cells' AVX-512 update ([`WideCell::push_block_avx512`]).
+    ///
+    /// # Safety
+    /// The CPU must have AVX-512 F and CD.
+    #[cfg(all(feature = "std", target_arch = "x86_64", not(miri)))]
+    unsafe fn run_avx512(self) -> Self::Out;
 }
 
 /// Runs `job` in the widest code this CPU supports; see the module's documentation.
@@ -59,13 +88,20 @@ pub(crate) fn wide<J: Job>(job: J) -> J::Out {
     wide_as(ingest_isa(), job)
 }
 
-/// [`wide`] with the choice made by the caller; [`IngestIsa::Avx2`] on a CPU without
-/// it runs the portable code.
+/// [`wide`] with the choice made by the caller; an ISA the CPU does not have runs
+/// the widest code below it that it has.
 #[inline(always)]
 pub(crate) fn wide_as<J: Job>(isa: IngestIsa, job: J) -> J::Out {
     #[cfg(all(feature = "std", target_arch = "x86_64", not(miri)))]
     {
-        if isa == IngestIsa::Avx2 && ingest_isa() == IngestIsa::Avx2 {
+        let here = ingest_isa();
+        if isa == IngestIsa::Avx512 && here == IngestIsa::Avx512 {
+            // SAFETY: the CPU has x86-64-v4's AVX-512 set, AVX2 and FMA (asked at run
+            // time just above): `run_avx512`'s features, and `run_avx512`'s own
+            // requirement (AVX-512 F and CD).
+            return unsafe { run_avx512(job) };
+        }
+        if isa != IngestIsa::Baseline && here != IngestIsa::Baseline {
             // SAFETY: the CPU has AVX2 and FMA (asked at run time just above), the
             // only requirement of a `target_feature` function.
             return unsafe { run_avx2(job) };
@@ -87,24 +123,78 @@ unsafe fn run_avx2<J: Job>(job: J) -> J::Out {
     job.run()
 }
 
+/// `job.run_avx512()`, compiled for x86-64-v4 (AVX-512 F, CD, BW, DQ, VL with AVX2
+/// and FMA): the binning in 512-bit vectors, and the cells' update in the AVX-512
+/// code of [`WideCell`].
+///
+/// # Safety
+/// The CPU must support those features.
+#[cfg(all(feature = "std", target_arch = "x86_64", not(miri)))]
+#[target_feature(enable = "avx,avx2,fma,avx512f,avx512cd,avx512bw,avx512dq,avx512vl")]
+#[inline(never)]
+unsafe fn run_avx512<J: Job>(job: J) -> J::Out {
+    // SAFETY: this function's features include AVX-512 F and CD.
+    unsafe { job.run_avx512() }
+}
+
+/// The cells' AVX-512 block update ([`WideCell::push_block_avx512`]) as the core's
+/// ingest takes it. Made only by [`Avx512Push::new`], whose caller promises the CPU.
+#[cfg(all(feature = "std", target_arch = "x86_64", not(miri)))]
+#[derive(Clone, Copy)]
+struct Avx512Push(());
+
+#[cfg(all(feature = "std", target_arch = "x86_64", not(miri)))]
+impl Avx512Push {
+    /// # Safety
+    /// The CPU must have AVX-512 F and CD: the value calls code compiled for them.
+    #[inline(always)]
+    unsafe fn new() -> Self {
+        Self(())
+    }
+}
+
+#[cfg(all(feature = "std", target_arch = "x86_64", not(miri)))]
+impl<A: WideCell> ri_core::PushBlock<A> for Avx512Push {
+    #[inline(always)]
+    fn push_block(
+        &self,
+        cells: &mut [A],
+        slots: &[u32],
+        x_m: &[f32],
+        y_m: &[f32],
+        z_m: &[f32],
+    ) -> (u64, u64) {
+        // SAFETY: a value of this type exists only where the CPU has AVX-512 F and
+        // CD (`Avx512Push::new`'s contract).
+        unsafe { A::push_block_avx512(cells, slots, x_m, y_m, z_m) }
+    }
+}
+
 /// [`Grid::ingest_xyz`] as a [`Job`].
 struct Xyz<'a, S: CellStorage> {
     grid: &'a mut Grid<S>,
     xyz_m: &'a [f32],
 }
 
-impl<S: CellStorage> Job for Xyz<'_, S> {
+impl<S: CellStorage<Cell: WideCell>> Job for Xyz<'_, S> {
     type Out = Result<IngestStats, IngestError>;
     #[inline(always)]
     fn run(self) -> Self::Out {
         self.grid.ingest_xyz(self.xyz_m)
+    }
+    #[cfg(all(feature = "std", target_arch = "x86_64", not(miri)))]
+    #[inline(always)]
+    unsafe fn run_avx512(self) -> Self::Out {
+        // SAFETY: the caller's promise, passed on.
+        self.grid
+            .ingest_xyz_with(self.xyz_m, unsafe { Avx512Push::new() })
     }
 }
 
 /// [`Grid::ingest_xyz`] in the widest code this CPU supports: AVX2 on an x86-64 host
 /// that has it (see [`ingest_isa`]), the portable code elsewhere. The cells come out
 /// bit for bit as `grid.ingest_xyz(xyz_m)` leaves them, and so do the stats.
-pub fn ingest_xyz<S: CellStorage>(
+pub fn ingest_xyz<S: CellStorage<Cell: WideCell>>(
     grid: &mut Grid<S>,
     xyz_m: &[f32],
 ) -> Result<IngestStats, IngestError> {
@@ -113,7 +203,7 @@ pub fn ingest_xyz<S: CellStorage>(
 
 /// [`ingest_xyz`] in the code `isa` says ([`IngestIsa::Avx2`] on a CPU without it:
 /// the portable code): to compare the two paths, or to time one.
-pub fn ingest_xyz_as<S: CellStorage>(
+pub fn ingest_xyz_as<S: CellStorage<Cell: WideCell>>(
     isa: IngestIsa,
     grid: &mut Grid<S>,
     xyz_m: &[f32],
@@ -127,18 +217,26 @@ struct Planar<'a, S: CellStorage> {
     xyz_m: [&'a [f32]; 3],
 }
 
-impl<S: CellStorage> Job for Planar<'_, S> {
+impl<S: CellStorage<Cell: WideCell>> Job for Planar<'_, S> {
     type Out = Result<IngestStats, IngestError>;
     #[inline(always)]
     fn run(self) -> Self::Out {
         let [x, y, z] = self.xyz_m;
         self.grid.ingest_planar(x, y, z)
     }
+    #[cfg(all(feature = "std", target_arch = "x86_64", not(miri)))]
+    #[inline(always)]
+    unsafe fn run_avx512(self) -> Self::Out {
+        let [x, y, z] = self.xyz_m;
+        // SAFETY: the caller's promise, passed on.
+        self.grid
+            .ingest_planar_with(x, y, z, unsafe { Avx512Push::new() })
+    }
 }
 
 /// [`Grid::ingest_planar`] in the widest code this CPU supports (see
 /// [`ingest_xyz`]); the same cells and stats, bit for bit.
-pub fn ingest_planar<S: CellStorage>(
+pub fn ingest_planar<S: CellStorage<Cell: WideCell>>(
     grid: &mut Grid<S>,
     x_m: &[f32],
     y_m: &[f32],
@@ -156,11 +254,18 @@ struct Points<'a, S: CellStorage, I> {
     points: I,
 }
 
-impl<S: CellStorage, I: IntoIterator<Item = [f32; 3]>> Job for Points<'_, S, I> {
+impl<S: CellStorage<Cell: WideCell>, I: IntoIterator<Item = [f32; 3]>> Job for Points<'_, S, I> {
     type Out = IngestStats;
     #[inline(always)]
     fn run(self) -> IngestStats {
         self.grid.ingest_points(self.points)
+    }
+    #[cfg(all(feature = "std", target_arch = "x86_64", not(miri)))]
+    #[inline(always)]
+    unsafe fn run_avx512(self) -> IngestStats {
+        // SAFETY: the caller's promise, passed on.
+        self.grid
+            .ingest_points_with(self.points, unsafe { Avx512Push::new() })
     }
 }
 
@@ -168,7 +273,7 @@ impl<S: CellStorage, I: IntoIterator<Item = [f32; 3]>> Job for Points<'_, S, I> 
 /// [`ingest_xyz`]); the same cells and stats, bit for bit. The iterator's own code
 /// is compiled for that CPU too where the compiler inlines it (a simple adapter
 /// over a slice is).
-pub fn ingest_points<S: CellStorage, I: IntoIterator<Item = [f32; 3]>>(
+pub fn ingest_points<S: CellStorage<Cell: WideCell>, I: IntoIterator<Item = [f32; 3]>>(
     grid: &mut Grid<S>,
     points_sensor_m: I,
 ) -> IngestStats {
@@ -186,10 +291,10 @@ struct Strided<'a, S: CellStorage> {
     end: usize,
 }
 
-impl<S: CellStorage> Job for Strided<'_, S> {
-    type Out = IngestStats;
+impl<S: CellStorage<Cell: WideCell>> Strided<'_, S> {
+    /// The job with the cell update `push`.
     #[inline(always)]
-    fn run(self) -> IngestStats {
+    fn run_with(self, push: impl PushBlock<S::Cell> + Copy) -> IngestStats {
         let (points, start, end) = (self.points, self.start, self.end);
         // The common layouts as slices, so that a block is filled by vector loads
         // (the same points into the same blocks: the same cells, the same stats);
@@ -198,21 +303,35 @@ impl<S: CellStorage> Job for Strided<'_, S> {
         // (thumbv7em, opt-level "s").
         #[cfg(feature = "std")]
         if let Some(xyz) = points.as_xyz(start, end) {
-            if let Ok(stats) = self.grid.ingest_xyz(xyz) {
+            if let Ok(stats) = self.grid.ingest_xyz_with(xyz, push) {
                 return stats;
             }
         } else if let Some([x, y, z]) = points.as_planar(start, end) {
-            if let Ok(stats) = self.grid.ingest_planar(x, y, z) {
+            if let Ok(stats) = self.grid.ingest_planar_with(x, y, z, push) {
                 return stats;
             }
         }
-        self.grid.ingest_points(points.range(start, end))
+        self.grid.ingest_points_with(points.range(start, end), push)
+    }
+}
+
+impl<S: CellStorage<Cell: WideCell>> Job for Strided<'_, S> {
+    type Out = IngestStats;
+    #[inline(always)]
+    fn run(self) -> IngestStats {
+        self.run_with(ri_core::CellsOwn)
+    }
+    #[cfg(all(feature = "std", target_arch = "x86_64", not(miri)))]
+    #[inline(always)]
+    unsafe fn run_avx512(self) -> IngestStats {
+        // SAFETY: the caller's promise, passed on.
+        self.run_with(unsafe { Avx512Push::new() })
     }
 }
 
 /// The C ABI's ingest of points `start..end` (clamped to the buffers' `n`), in the
 /// widest code this CPU supports.
-pub(crate) fn ingest_strided<S: CellStorage>(
+pub(crate) fn ingest_strided<S: CellStorage<Cell: WideCell>>(
     grid: &mut Grid<S>,
     points: &StridedPoints,
     start: usize,
@@ -312,10 +431,22 @@ mod tests {
         let isa = ingest_isa();
         eprintln!("ingest_isa() = {isa:?}");
         #[cfg(all(target_arch = "x86_64", not(miri)))]
-        assert_eq!(
-            isa == IngestIsa::Avx2,
-            std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma")
-        );
+        {
+            use std::is_x86_feature_detected as has;
+            let v3 = has!("avx2") && has!("fma");
+            let v4 = v3
+                && has!("avx512f")
+                && has!("avx512cd")
+                && has!("avx512bw")
+                && has!("avx512dq")
+                && has!("avx512vl");
+            let want = match (v3, v4) {
+                (_, true) => IngestIsa::Avx512,
+                (true, false) => IngestIsa::Avx2,
+                _ => IngestIsa::Baseline,
+            };
+            assert_eq!(isa, want);
+        }
     }
 
     #[test]
@@ -346,13 +477,15 @@ mod tests {
                         };
                         let origin = [pose.affine().translation.x - 1.0, -3.0];
                         let cells_n = (cols * rows) as usize;
-                        let (mut a, mut b) =
-                            (vec![Welford::EMPTY; cells_n], vec![Welford::EMPTY; cells_n]);
+                        let mut a = vec![Welford::EMPTY; cells_n];
+                        let (mut b, mut c) = (a.clone(), a.clone());
                         let mut ga =
                             GridView::with_storage(&mut a[..], cols, rows, config, origin).unwrap();
                         let mut gb =
                             GridView::with_storage(&mut b[..], cols, rows, config, origin).unwrap();
-                        for g in [&mut ga, &mut gb] {
+                        let mut gc =
+                            GridView::with_storage(&mut c[..], cols, rows, config, origin).unwrap();
+                        for g in [&mut ga, &mut gb, &mut gc] {
                             assert!(g.scroll(2, -3));
                             g.set_pose(pose);
                         }
@@ -366,11 +499,14 @@ mod tests {
                             .collect();
                         let sa = ingest_xyz_as(IngestIsa::Baseline, &mut ga, &xyz).unwrap();
                         let sb = ingest_xyz_as(IngestIsa::Avx2, &mut gb, &xyz).unwrap();
+                        let sc = ingest_xyz_as(IngestIsa::Avx512, &mut gc, &xyz).unwrap();
                         assert_eq!(sa, sb);
+                        assert_eq!(sa, sc);
                         if n >= 1000 {
                             assert!(sa.accepted > 0 && sa.non_finite > 0 && sa.out_of_grid > 0);
                         }
                         assert!(bits(&a) == bits(&b), "{cell_m} {cols}x{rows} n {n}");
+                        assert!(bits(&a) == bits(&c), "avx512 {cell_m} {cols}x{rows} n {n}");
                         compared += a.iter().filter(|c| c.count() > 1).count();
                     }
                 }
@@ -385,6 +521,12 @@ mod tests {
         // One point per cell, so the cell's shift is the point's map-frame elevation
         // as the wide path computed it: it must be glam's `transform_point3a`, bit
         // for bit (a fused multiply-add would round differently).
+        for isa in [IngestIsa::Avx2, IngestIsa::Avx512] {
+            transform_rounds_as_glam_does(isa);
+        }
+    }
+
+    fn transform_rounds_as_glam_does(isa: IngestIsa) {
         let pose = Pose::from_translation_rpy([0.1, 0.2, 0.3], 0.31, -0.27, 1.1).unwrap();
         let mut rng = Rng(77);
         let mut cells = vec![Welford::EMPTY; 100 * 100];
@@ -409,7 +551,7 @@ mod tests {
                 }
             }
         }
-        let stats = ingest_xyz_as(IngestIsa::Avx2, &mut grid, &xyz).unwrap();
+        let stats = ingest_xyz_as(isa, &mut grid, &xyz).unwrap();
         assert!(stats.accepted > 1000, "{stats:?}");
         assert_eq!(stats.accepted as usize, xyz.len() / 3);
         for (cell, want) in cells.iter().zip(&want) {
@@ -431,9 +573,7 @@ mod tests {
         let (mut a, mut b) = (vec![Welford::EMPTY; 2500], vec![Welford::EMPTY; 2500]);
         let config = Config::PAPER;
         let mut ga = GridView::with_storage(&mut a[..], 50, 50, config, [0.0, -5.0]).unwrap();
-        let mut gb = GridView::with_storage(&mut b[..], 50, 50, config, [0.0, -5.0]).unwrap();
         ga.set_pose(pose);
-        gb.set_pose(pose);
         let inverse = pose.affine().inverse();
         let map = map_points(&mut rng, 20_000, ga.geometry(), true);
         let mut xyz = Vec::new();
@@ -454,16 +594,21 @@ mod tests {
             n: pcl.len() / 4,
             stride_bytes: 16,
         };
-        let job = Strided {
-            grid: &mut gb,
-            points: &points,
-            start: 0,
-            end: usize::MAX,
-        };
-        let got = wide_as(IngestIsa::Avx2, job);
-        assert_eq!(got, want);
         assert!(want.accepted > 10_000 && want.non_finite > 0, "{want:?}");
-        assert!(bits(&a) == bits(&b));
+        for isa in [IngestIsa::Avx2, IngestIsa::Avx512] {
+            b.fill(Welford::EMPTY);
+            let mut gb = GridView::with_storage(&mut b[..], 50, 50, config, [0.0, -5.0]).unwrap();
+            gb.set_pose(pose);
+            let job = Strided {
+                grid: &mut gb,
+                points: &points,
+                start: 0,
+                end: usize::MAX,
+            };
+            let got = wide_as(isa, job);
+            assert_eq!(got, want);
+            assert!(bits(&a) == bits(&b), "{isa:?}");
+        }
     }
 
     #[test]
@@ -504,7 +649,7 @@ mod tests {
             .collect();
         let mut bytes = vec![0_u8; 4 * xyz.len() + 2];
         // One or two bytes in: off a float's alignment either way.
-        let skew = if (bytes.as_ptr() as usize + 1) % 4 != 0 {
+        let skew = if !(bytes.as_ptr() as usize + 1).is_multiple_of(4) {
             1
         } else {
             2
@@ -514,7 +659,7 @@ mod tests {
         }
         let odd = bytes[skew..].as_ptr().cast::<f32>();
         let layouts = [(xyz.as_ptr(), 12), (odd, 12), (pcl.as_ptr(), 16)];
-        for isa in [IngestIsa::Baseline, IngestIsa::Avx2] {
+        for isa in [IngestIsa::Baseline, IngestIsa::Avx2, IngestIsa::Avx512] {
             let mut all: Vec<StridedPoints> = layouts
                 .iter()
                 .map(|&(base, stride_bytes)| StridedPoints {
@@ -581,7 +726,7 @@ mod tests {
             cell_size_m: 0.1,
             ..Config::PAPER
         };
-        let mut grids = [(); 3].map(|_| vec![Welford::EMPTY; 60 * 40]);
+        let mut grids = [(); 5].map(|_| vec![Welford::EMPTY; 60 * 40]);
         let geometry = *GridView::with_storage(&mut grids[0][..], 60, 40, config, [-1.0, -2.0])
             .unwrap()
             .geometry();
@@ -598,10 +743,11 @@ mod tests {
             let mut g =
                 GridView::with_storage(&mut cells[..], 60, 40, config, [-1.0, -2.0]).unwrap();
             g.set_pose(pose);
+            let isa = [IngestIsa::Avx2, IngestIsa::Avx512][k / 3];
             stats.push(match k {
                 0 => g.ingest_xyz(&xyz).unwrap(),
-                1 => wide_as(
-                    IngestIsa::Avx2,
+                1 | 3 => wide_as(
+                    isa,
                     Planar {
                         grid: &mut g,
                         xyz_m: [&planes[0], &planes[1], &planes[2]],
@@ -609,7 +755,7 @@ mod tests {
                 )
                 .unwrap(),
                 _ => wide_as(
-                    IngestIsa::Avx2,
+                    isa,
                     Points {
                         grid: &mut g,
                         points: xyz.chunks_exact(3).map(|p| [p[0], p[1], p[2]]),
@@ -618,9 +764,10 @@ mod tests {
             });
         }
         assert!(stats[0].accepted > 10_000, "{:?}", stats[0]);
-        assert!(stats[1] == stats[0] && stats[2] == stats[0]);
-        assert!(bits(&grids[1]) == bits(&grids[0]));
-        assert!(bits(&grids[2]) == bits(&grids[0]));
+        for k in 1..5 {
+            assert_eq!(stats[k], stats[0], "{k}");
+            assert!(bits(&grids[k]) == bits(&grids[0]), "{k}");
+        }
     }
 
     #[test]
@@ -632,10 +779,13 @@ mod tests {
         let mut rng = Rng(0xC0FFEE);
         let config = Config::PAPER;
         let (mut a, mut b) = (vec![Tracked::EMPTY; 40 * 30], vec![Tracked::EMPTY; 40 * 30]);
+        let mut c = a.clone();
         let mut ga = GridView::with_storage(&mut a[..], 40, 30, config, [-1.0, -3.0]).unwrap();
         let mut gb = GridView::with_storage(&mut b[..], 40, 30, config, [-1.0, -3.0]).unwrap();
-        ga.set_pose(pose);
-        gb.set_pose(pose);
+        let mut gc = GridView::with_storage(&mut c[..], 40, 30, config, [-1.0, -3.0]).unwrap();
+        for g in [&mut ga, &mut gb, &mut gc] {
+            g.set_pose(pose);
+        }
         let inverse = pose.affine().inverse();
         for runs in [false, true] {
             let xyz: Vec<f32> = map_points(&mut rng, 20_000, ga.geometry(), runs)
@@ -644,7 +794,9 @@ mod tests {
                 .collect();
             let sa = ingest_xyz_as(IngestIsa::Baseline, &mut ga, &xyz).unwrap();
             let sb = ingest_xyz_as(IngestIsa::Avx2, &mut gb, &xyz).unwrap();
+            let sc = ingest_xyz_as(IngestIsa::Avx512, &mut gc, &xyz).unwrap();
             assert_eq!(sa, sb);
+            assert_eq!(sa, sc);
             assert!(sa.accepted > 5_000, "{sa:?}");
         }
         let live = |c: &Tracked| {
@@ -653,6 +805,6 @@ mod tests {
         };
         assert!(a.iter().map(live).eq(b.iter().map(live)));
         assert!(a.iter().filter(|c| c.parts().live.0 > 1).count() > 500);
-        assert!(a == b);
+        assert!(a == b && a == c);
     }
 }

@@ -1,0 +1,344 @@
+//! The Welford cell update in AVX-512, sixteen points at a time (hosted x86-64).
+//!
+//! ri-core's portable update of a block of scattered points (one per cell, no two
+//! neighbours in one cell) is a scalar loop: per point a bounds check, a full-count
+//! check, the first-sample shift and Welford's step, about 25 instructions. Here a
+//! vector of sixteen points does the same work:
+//!
+//! 1. The sixteen 16-byte cells are loaded whole, four to a 512-bit register, and a
+//!    4 × 4 transpose in each 128-bit lane turns them into four registers of counts,
+//!    shifts, means and M2s, in the points' order (cell `j` goes to lane `j`).
+//! 2. Welford's step runs in sixteen lanes: the same operations in the same order as
+//!    ri-core's scalar step (`vdivps` and `vcvtudq2ps` round as `divss` and `u32 as
+//!    f32` do, and nothing is fused), so every lane's result is the scalar one, bit
+//!    for bit.
+//! 3. The transpose back, and sixteen 16-byte stores.
+//!
+//! Two points of one vector in one cell would each start from the cell's old state.
+//! `vpconflictd` finds them: a lane whose cell an earlier lane also holds is
+//! *deferred*, left unchanged in the vector step and pushed afterwards, in order, by
+//! the scalar [`Welford::push`]. The stores go from the last lane to the first, so a
+//! deferred lane's unchanged copy is overwritten by the earlier lane's update of the
+//! same cell. A lane with no cell (a code at or above the cell count) reads and
+//! writes a scratch cell of its own instead; a cell whose count is `u32::MAX` is
+//! stored back unchanged and counted as full, as the scalar loop counts it.
+
+use core::arch::x86_64::*;
+
+use ri_core::{Accumulator, BlockOutcome, PlaneFit, Tracked, Welford, Welford64};
+
+/// A grid cell with a block update in AVX-512 code where it has one; the default is
+/// its portable [`Accumulator::push_block`]. Implemented for every cell of ri-core;
+/// only [`Welford`], the roughness cell, has vector code.
+pub trait WideCell: Accumulator {
+    /// [`Accumulator::push_block`], the same cells and counts bit for bit.
+    ///
+    /// # Safety
+    /// The CPU must have AVX-512 F and CD (the caller asked at run time).
+    #[inline(always)]
+    unsafe fn push_block_avx512(
+        cells: &mut [Self],
+        slots: &[u32],
+        x_m: &[f32],
+        y_m: &[f32],
+        z_m: &[f32],
+    ) -> (u64, u64) {
+        Self::push_block(cells, slots, x_m, y_m, z_m)
+    }
+}
+
+impl WideCell for Tracked {}
+impl WideCell for PlaneFit {}
+impl WideCell for Welford64 {}
+
+impl WideCell for Welford {
+    #[inline(always)]
+    unsafe fn push_block_avx512(
+        cells: &mut [Self],
+        slots: &[u32],
+        _x_m: &[f32],
+        _y_m: &[f32],
+        z_m: &[f32],
+    ) -> (u64, u64) {
+        // ri-core picks the path (runs, non-finite elevations: its own code); only
+        // the blocks of scattered, finite points come here.
+        match Welford::push_block_unless_scattered(cells, slots, z_m) {
+            BlockOutcome::Pushed(accepted, full) => (accepted, full),
+            // SAFETY: the caller's promise: the CPU has AVX-512 F and CD.
+            BlockOutcome::Scattered { .. } => unsafe { push_scattered(cells, slots, z_m) },
+        }
+    }
+}
+
+// The loads and stores below read and write a `Welford` as its four 32-bit fields in
+// declaration order (`#[repr(C)]`: count, shift, mean, M2); ri-core's layout.
+const _: () = assert!(core::mem::size_of::<Welford>() == 16);
+const _: () = assert!(core::mem::align_of::<Welford>() == 4);
+
+/// Pushes `z_m[i]` into `cells[slots[i]]` in order (slots at or above `cells.len()`
+/// are no cell), skipping full cells; returns `(accepted, cell_full)`. The contract
+/// [`Welford::push_block_unless_scattered`] leaves to its caller, for elevations
+/// that are finite.
+///
+/// # Safety
+/// The CPU must have AVX-512 F and CD.
+#[target_feature(enable = "avx512f,avx512cd")]
+unsafe fn push_scattered(cells: &mut [Welford], slots: &[u32], z_m: &[f32]) -> (u64, u64) {
+    let n = slots.len().min(z_m.len());
+    // A slot is a cell below this (codes for "no cell" are near u32::MAX); a grid
+    // with 2³² cells or more has no codes in its slots (ri-core's block path is off).
+    let len = u32::try_from(cells.len()).unwrap_or(u32::MAX);
+    let base = cells.as_mut_ptr().cast::<f32>();
+    let mut scratch = [Welford::EMPTY; 16];
+    let scratch_addr = scratch.as_mut_ptr().expose_provenance() as i64;
+    let base_addr = base.expose_provenance() as i64;
+    let (mut accepted, mut full) = (0_u64, 0_u64);
+    let mut addrs = [0_u64; 16];
+    // SAFETY (the whole body): intrinsics of the features this function is compiled
+    // for; every pointer is into `cells` (a lane's cell, `slot < len`) or into
+    // `scratch` (a lane's own), or within `slots` / `z_m` (`i + 16 <= n`).
+    unsafe {
+        let lane_bytes = _mm512_set_epi64(112, 96, 80, 64, 48, 32, 16, 0);
+        let scratch_lo = _mm512_add_epi64(_mm512_set1_epi64(scratch_addr), lane_bytes);
+        let scratch_hi = _mm512_add_epi64(scratch_lo, _mm512_set1_epi64(128));
+        let base_v = _mm512_set1_epi64(base_addr);
+        let len_v = _mm512_set1_epi32(len as i32);
+        let mut i = 0;
+        while i + 16 <= n {
+            let slot = _mm512_loadu_si512(slots.as_ptr().add(i).cast());
+            let z = _mm512_loadu_ps(z_m.as_ptr().add(i));
+            let in_cell: __mmask16 = _mm512_cmplt_epu32_mask(slot, len_v);
+            // Lanes whose cell an earlier lane of this vector also holds (codes
+            // repeat, and are no cell: masked out).
+            let earlier = _mm512_and_si512(
+                _mm512_conflict_epi32(slot),
+                _mm512_set1_epi32(i32::from(in_cell)),
+            );
+            let deferred = _mm512_test_epi32_mask(earlier, earlier) & in_cell;
+            // Each lane's address: its cell, or its own scratch cell.
+            let lo = _mm512_slli_epi64::<4>(_mm512_cvtepu32_epi64(_mm512_castsi512_si256(slot)));
+            let hi =
+                _mm512_slli_epi64::<4>(_mm512_cvtepu32_epi64(_mm512_extracti64x4_epi64::<1>(slot)));
+            let lo = _mm512_mask_add_epi64(scratch_lo, in_cell as u8, base_v, lo);
+            let hi = _mm512_mask_add_epi64(scratch_hi, (in_cell >> 8) as u8, base_v, hi);
+            _mm512_storeu_si512(addrs.as_mut_ptr().cast(), lo);
+            _mm512_storeu_si512(addrs.as_mut_ptr().add(8).cast(), hi);
+            let at = |j: usize| core::ptr::with_exposed_provenance_mut::<f32>(addrs[j] as usize);
+            // Register k holds the cells of lanes k, k + 4, k + 8, k + 12 in its four
+            // 128-bit lanes, so that after the in-lane transposes lane j is point j.
+            let mut r = [_mm512_setzero_ps(); 4];
+            for (k, r) in r.iter_mut().enumerate() {
+                let v = _mm512_castps128_ps512(_mm_loadu_ps(at(k)));
+                let v = _mm512_insertf32x4::<1>(v, _mm_loadu_ps(at(k + 4)));
+                let v = _mm512_insertf32x4::<2>(v, _mm_loadu_ps(at(k + 8)));
+                *r = _mm512_insertf32x4::<3>(v, _mm_loadu_ps(at(k + 12)));
+            }
+            let [count, shift, mean, m2] = transpose(r);
+            let count = _mm512_castps_si512(count);
+            let live = in_cell & !deferred;
+            let is_full = _mm512_mask_cmpeq_epi32_mask(live, count, _mm512_set1_epi32(-1));
+            let step = live & !is_full;
+            // Welford's step, as ri-core's `add_unchecked`: the first sample becomes
+            // the shift (an empty cell's shift is +0.0: OR-ing the sample's bits in).
+            let empty = _mm512_cmpeq_epi32_mask(count, _mm512_setzero_si512());
+            let first = _mm512_maskz_mov_epi32(empty, _mm512_castps_si512(z));
+            let shift_new = _mm512_castsi512_ps(_mm512_or_si512(_mm512_castps_si512(shift), first));
+            let x = _mm512_sub_ps(z, shift_new);
+            let count_new = _mm512_add_epi32(count, _mm512_set1_epi32(1));
+            let delta = _mm512_sub_ps(x, mean);
+            let mean_new = _mm512_add_ps(mean, _mm512_div_ps(delta, _mm512_cvtepu32_ps(count_new)));
+            let m2_new = _mm512_add_ps(m2, _mm512_mul_ps(delta, _mm512_sub_ps(x, mean_new)));
+            let out = transpose([
+                _mm512_mask_mov_ps(
+                    _mm512_castsi512_ps(count),
+                    step,
+                    _mm512_castsi512_ps(count_new),
+                ),
+                _mm512_mask_mov_ps(shift, step, shift_new),
+                _mm512_mask_mov_ps(mean, step, mean_new),
+                _mm512_mask_mov_ps(m2, step, m2_new),
+            ]);
+            // Last lane first: a cell's earliest lane (the one that stepped) stores
+            // last.
+            for q in (0..4).rev() {
+                for k in (0..4).rev() {
+                    let cell = match q {
+                        0 => _mm512_castps512_ps128(out[k]),
+                        1 => _mm512_extractf32x4_ps::<1>(out[k]),
+                        2 => _mm512_extractf32x4_ps::<2>(out[k]),
+                        _ => _mm512_extractf32x4_ps::<3>(out[k]),
+                    };
+                    _mm_storeu_ps(at(k + 4 * q), cell);
+                }
+            }
+            accepted += u64::from(step.count_ones());
+            full += u64::from(is_full.count_ones());
+            let mut rest = deferred;
+            while rest != 0 {
+                let j = rest.trailing_zeros() as usize;
+                rest &= rest - 1;
+                if let (Some(&slot), Some(&z)) = (slots.get(i + j), z_m.get(i + j)) {
+                    let (a, f) = push_one(cells, slot, z);
+                    accepted += a;
+                    full += f;
+                }
+            }
+            i += 16;
+        }
+        for (&slot, &z) in slots.iter().zip(z_m).take(n).skip(i) {
+            let (a, f) = push_one(cells, slot, z);
+            accepted += a;
+            full += f;
+        }
+    }
+    (accepted, full)
+}
+
+/// One point by the scalar step: `(1, 0)` accepted, `(0, 1)` full, `(0, 0)` no cell.
+#[inline(always)]
+fn push_one(cells: &mut [Welford], slot: u32, z_m: f32) -> (u64, u64) {
+    match cells.get_mut(slot as usize).map(|cell| cell.push(z_m)) {
+        Some(true) => (1, 0),
+        // The elevation is finite (the caller's contract), so a refusal is a full cell.
+        Some(false) => (0, 1),
+        None => (0, 0),
+    }
+}
+
+/// A 4 × 4 transpose of 32-bit elements within each 128-bit lane of four registers
+/// (its own inverse).
+#[target_feature(enable = "avx512f")]
+#[inline]
+fn transpose(r: [__m512; 4]) -> [__m512; 4] {
+    let pd = _mm512_castps_pd;
+    let ps = _mm512_castpd_ps;
+    let t0 = _mm512_unpacklo_ps(r[0], r[1]);
+    let t1 = _mm512_unpackhi_ps(r[0], r[1]);
+    let t2 = _mm512_unpacklo_ps(r[2], r[3]);
+    let t3 = _mm512_unpackhi_ps(r[2], r[3]);
+    [
+        ps(_mm512_unpacklo_pd(pd(t0), pd(t2))),
+        ps(_mm512_unpackhi_pd(pd(t0), pd(t2))),
+        ps(_mm512_unpacklo_pd(pd(t1), pd(t3))),
+        ps(_mm512_unpackhi_pd(pd(t1), pd(t3))),
+    ]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// xorshift64.
+    struct Rng(u64);
+    impl Rng {
+        fn next(&mut self) -> u64 {
+            self.0 ^= self.0 << 13;
+            self.0 ^= self.0 >> 7;
+            self.0 ^= self.0 << 17;
+            self.0
+        }
+    }
+
+    fn has_avx512() -> bool {
+        std::is_x86_feature_detected!("avx512f") && std::is_x86_feature_detected!("avx512cd")
+    }
+
+    fn bits(cells: &[Welford]) -> Vec<(u32, u32, u32, u32)> {
+        let bits = |c: &Welford| {
+            let (n, s, m, m2) = c.parts();
+            (n, s.to_bits(), m.to_bits(), m2.to_bits())
+        };
+        cells.iter().map(bits).collect()
+    }
+
+    /// The scalar definition: each point pushed in order.
+    fn one_by_one(cells: &mut [Welford], slots: &[u32], z: &[f32]) -> (u64, u64) {
+        let (mut accepted, mut full) = (0, 0);
+        for (&slot, &z) in slots.iter().zip(z) {
+            let (a, f) = push_one(cells, slot, z);
+            accepted += a;
+            full += f;
+        }
+        (accepted, full)
+    }
+
+    #[test]
+    fn sixteen_lanes_push_as_one_point_at_a_time_does() {
+        if !has_avx512() {
+            eprintln!("this CPU has no AVX-512 F and CD: nothing to compare");
+            return;
+        }
+        let mut rng = Rng(0xA5A5_1234_5678_9ABC);
+        let mut compared = 0;
+        for cells_n in [1_usize, 3, 17, 64, 2500] {
+            for n in [0_usize, 1, 15, 16, 17, 31, 128, 1000] {
+                let mut a = vec![Welford::EMPTY; cells_n];
+                // Some cells a few points from full, some already full, some with a
+                // history far from zero.
+                for (k, cell) in a.iter_mut().enumerate() {
+                    *cell = match k % 5 {
+                        0 => Welford::from_parts(u32::MAX - (k % 3) as u32, 10.0, 0.01, 0.5),
+                        1 => Welford::from_parts(40, 1234.5, -0.02, 0.003),
+                        _ => Some(Welford::EMPTY),
+                    }
+                    .unwrap();
+                }
+                let mut b = a.clone();
+                // Repeats within a vector (neighbours too), codes of every kind.
+                let slots: Vec<u32> = (0..n)
+                    .map(|_| match rng.next() % 10 {
+                        0 => u32::MAX - (rng.next() % 3) as u32,
+                        1 => cells_n as u32,
+                        _ => (rng.next() % cells_n as u64) as u32,
+                    })
+                    .collect();
+                let z: Vec<f32> = (0..n)
+                    .map(|_| 1234.0 + (rng.next() >> 40) as f32 * 1e-6)
+                    .collect();
+                let want = one_by_one(&mut a, &slots, &z);
+                // SAFETY: the CPU has AVX-512 F and CD (asked above).
+                let got = unsafe { push_scattered(&mut b, &slots, &z) };
+                assert_eq!(got, want, "{cells_n} cells, {n} points");
+                assert!(bits(&a) == bits(&b), "{cells_n} cells, {n} points");
+                compared += want.0 + want.1;
+            }
+        }
+        assert!(compared > 4_000, "{compared}");
+    }
+
+    #[test]
+    fn the_block_update_is_the_portable_one_on_every_path() {
+        if !has_avx512() {
+            eprintln!("this CPU has no AVX-512 F and CD: nothing to compare");
+            return;
+        }
+        // Scattered blocks (the vector code), blocks with runs and with a non-finite
+        // elevation (ri-core's run path), through the whole block update.
+        let mut rng = Rng(0x0BAD_CAFE);
+        for kind in 0..3 {
+            let cells_n = 700;
+            let mut a = vec![Welford::EMPTY; cells_n];
+            let mut b = a.clone();
+            for _ in 0..50 {
+                let mut slots: Vec<u32> = (0..128)
+                    .map(|_| (rng.next() % (cells_n as u64 + 40)) as u32)
+                    .collect();
+                let mut z: Vec<f32> = (0..128).map(|_| (rng.next() >> 41) as f32 * 1e-6).collect();
+                match kind {
+                    1 => slots[7] = slots[6].min(cells_n as u32 - 1),
+                    2 => z[9] = f32::NAN,
+                    _ => {}
+                }
+                if kind == 1 {
+                    slots[6] = slots[7];
+                }
+                let want = Welford::push_block(&mut a, &slots, &z, &z, &z);
+                // SAFETY: as above.
+                let got = unsafe { Welford::push_block_avx512(&mut b, &slots, &z, &z, &z) };
+                assert_eq!(got, want);
+            }
+            assert!(bits(&a) == bits(&b), "kind {kind}");
+            assert!(a.iter().filter(|c| c.count() > 2).count() > 300);
+        }
+    }
+}
