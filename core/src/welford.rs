@@ -299,15 +299,16 @@ impl Accumulator for Welford {
     }
 
     /// Two paths, chosen per block by a vectorised scan for neighbours in the same
-    /// cell and for non-finite elevations. Blocks with neither (scattered points: a
-    /// survey, a random cloud) take a per-point update whose only check is the
-    /// full count, a branch that is never taken in practice; it has no branch on the
-    /// data, so on a grid larger than the cache the misses of many points overlap.
-    /// Blocks with consecutive points in one cell
-    /// (an SR4000 frame in row order puts several neighbouring pixels in one cell)
-    /// sum each run in registers and fold it into its cell once, by Chan's
-    /// combination; that removes the store-to-load chain through the cell (and its
-    /// divide) from every point of a run.
+    /// cell and for non-finite elevations. Blocks with neither, or with only a few
+    /// neighbours in one cell (scattered points: a survey, a random cloud), take a
+    /// per-point update whose only check is the full count, a branch that is never
+    /// taken in practice; it has no branch on the data, so on a grid larger than the
+    /// cache the misses of many points overlap. Blocks with many consecutive points
+    /// in one cell (an SR4000 frame in row order puts several neighbouring pixels in
+    /// one cell), and blocks with a non-finite elevation, sum each run in registers
+    /// and fold it into its cell once, by Chan's combination; that removes the
+    /// store-to-load chain through the cell (and its divide) from every point of a
+    /// run.
     // Inlined into the grid's ingest (see `Grid::ingest_points`).
     #[cfg_attr(target_arch = "x86_64", inline(always))]
     fn push_block(
@@ -330,7 +331,8 @@ impl Welford {
     /// crate's AVX-512 update), which then shares this function's choice of path.
     ///
     /// A block is scattered when every slot below `cells.len()` has a finite
-    /// elevation and differs from the slot before it. For such a block nothing is
+    /// elevation, fewer than 8 of them repeat the slot before them, and its first two
+    /// points are not in one cell. For such a block nothing is
     /// done, and the caller must do what the portable update does, bit for bit: push
     /// each point into `cells[slot]` in order with Welford's step ([`Welford::push`]'s
     /// arithmetic), skip a cell whose count is `u32::MAX`, and count `(accepted,
@@ -365,14 +367,16 @@ impl Welford {
         }
         let last_cell = last < len;
         let mut in_cells = u32::from(last_cell);
-        let mut irregular = u32::from(last_cell & !last_z.is_finite());
+        let mut non_finite = u32::from(last_cell & !last_z.is_finite());
+        let mut repeats = 0_u32;
         let nexts = slots.get(1..).unwrap_or(&[]);
         for ((&slot, &next), &z) in firsts.iter().zip(nexts).zip(z_m) {
             let cell = slot < len;
             in_cells += u32::from(cell);
-            irregular |= u32::from(cell & (!z.is_finite() | (slot == next)));
+            non_finite |= u32::from(cell & !z.is_finite());
+            repeats += u32::from(cell & (slot == next));
         }
-        if irregular != 0 {
+        if non_finite != 0 || repeats >= RUNS_FROM_REPEATS {
             return pushed(push_runs(cells, slots, z_m));
         }
         BlockOutcome::Scattered {
@@ -380,6 +384,12 @@ impl Welford {
         }
     }
 }
+
+/// Points in the same cell as the point before them, from which a block takes the run
+/// path. A few such pairs (a random cloud over a small grid has one every twenty
+/// blocks) cost a store-to-load wait each on the per-point path, less than the run
+/// path's scan; a camera row has dozens.
+const RUNS_FROM_REPEATS: u32 = 8;
 
 /// What [`Welford::push_block_unless_scattered`] did with a block.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

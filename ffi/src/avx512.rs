@@ -313,7 +313,8 @@ mod tests {
             return;
         }
         // Scattered blocks (the vector code), blocks with runs and with a non-finite
-        // elevation (ri-core's run path), through the whole block update.
+        // elevation (ri-core's run path), through the whole block update; slots past
+        // the cells are codes.
         let mut rng = Rng(0x0BAD_CAFE);
         for kind in 0..3 {
             let cells_n = 700;
@@ -325,12 +326,15 @@ mod tests {
                     .collect();
                 let mut z: Vec<f32> = (0..128).map(|_| (rng.next() >> 41) as f32 * 1e-6).collect();
                 match kind {
-                    1 => slots[7] = slots[6].min(cells_n as u32 - 1),
-                    2 => z[9] = f32::NAN,
-                    _ => {}
-                }
-                if kind == 1 {
-                    slots[6] = slots[7];
+                    // A few neighbours in one cell (still scattered: the vector
+                    // code), or many (runs).
+                    0 => slots[7] = slots[6],
+                    1 => {
+                        for k in (10..40).step_by(3) {
+                            slots[k + 1] = slots[k];
+                        }
+                    }
+                    _ => z[9] = f32::NAN,
                 }
                 let want = Welford::push_block(&mut a, &slots, &z, &z, &z);
                 // SAFETY: as above.
