@@ -89,11 +89,13 @@ def main():
         ours = mps(n, g["ri_core_s"])
         row = [f"{g['cols']} × {g['rows']} cells of {g['cell_m']:g} m, {n / 1e6:g} M points",
                f"**{ours:.1f}**", f"{mps(n, g['ri_core_cpu_s']):.1f}"]
-        # The hosted crate's ingest (ri::ingest_xyz: AVX2 code where the CPU has it,
-        # the same cells bit for bit, checked by the bench before it is timed).
+        # The hosted crate's ingest (ri::ingest_xyz: AVX-512 or AVX2 code where the
+        # CPU has it, the same cells bit for bit, checked by the bench before it is
+        # timed); on an AVX-512 CPU the AVX2 code too, what AVX2-only CPUs run.
         disp = g.get("dispatch")
         wide = mps(n, disp["s"]) if disp else None
-        row.append(f"**{wide:.1f}** ({disp['isa']})" if disp else "–")
+        avx2 = f"; Avx2 {mps(n, disp['avx2_s']):.1f}" if disp and disp.get("avx2_s") else ""
+        row.append(f"**{wide:.1f}** ({disp['isa']}{avx2})" if disp else "–")
         par = g.get("parallel")
         row.append(f"{mps(n, par['s']):.1f} ({par['threads']} threads)" if par else "–")
         ceiling = mps(n, g["plain_read_s"])
@@ -156,6 +158,8 @@ def main():
         d_ms = f["dispatch"]["s"] * 1e3
         line += (f"; {f['dispatch']['isa']} dispatch {d_ms:.3f} ms = {d_ms / 20 * 100:.2f} % of "
                  "the period")
+        if f["dispatch"].get("avx2_s"):
+            line += f" (Avx2 {f['dispatch']['avx2_s'] * 1e3:.3f} ms)"
     if wasm and "frame" in wasm["grids"]:
         w = wasm["grids"]["frame"]["s"] * 1e3
         line += f"; wasm {w:.3f} ms (wasm / native {frame_ms / w:.2f})"

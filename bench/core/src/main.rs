@@ -226,6 +226,19 @@ fn grid_case(dir: &Path, case: &GridCase, n: usize, reps: usize) -> Result<Value
             &mut ri,
         ));
     });
+    // Where the dispatch took AVX-512, the AVX2 code too (what an AVX2-only CPU runs).
+    let t_avx2 = (ri::ingest_isa() == ri::IngestIsa::Avx512).then(|| {
+        best_of(reps, || {
+            black_box(ingest_readout(
+                IngestPath::Avx2,
+                &mut cells,
+                case,
+                identity(),
+                black_box(&xyz),
+                &mut ri,
+            ));
+        })
+    });
     // All cores: per-thread grids, merged (ri-ffi's hosted layer over ri-core).
     let threads = ri::threads_for(n, 0);
     let t_par = best_of(reps, || {
@@ -309,7 +322,7 @@ fn grid_case(dir: &Path, case: &GridCase, n: usize, reps: usize) -> Result<Value
         n as f64 / t_split.wall_s / 1e6
     );
     println!(
-        "{:>5} grid {}x{}: ri-core {:.1} M points/s ({:.1} by CPU time), {:?} dispatch {:.1}, \
+        "{:>5} grid {}x{}: ri-core {:.1} M points/s ({:.1} by CPU time), {:?} dispatch {:.1}{}, \
          plain read {:.1} ({:.1})",
         case.name,
         case.cols,
@@ -318,6 +331,10 @@ fn grid_case(dir: &Path, case: &GridCase, n: usize, reps: usize) -> Result<Value
         n as f64 / t_ri.cpu_s / 1e6,
         ri::ingest_isa(),
         n as f64 / t_wide.wall_s / 1e6,
+        t_avx2.map_or(String::new(), |t| format!(
+            " (Avx2 {:.1})",
+            n as f64 / t.wall_s / 1e6
+        )),
         n as f64 / t_sum.wall_s / 1e6,
         n as f64 / t_sum.cpu_s / 1e6,
     );
@@ -326,7 +343,10 @@ fn grid_case(dir: &Path, case: &GridCase, n: usize, reps: usize) -> Result<Value
         "origin_m": case.origin_m, "min_points": case.min_points, "points": n, "accepted": accepted,
         "xyz": format!("{}.xyz.f32", case.name), "ri": format!("{}.ri.f32", case.name),
         "ri_core_s": t_ri.wall_s, "ri_core_cpu_s": t_ri.cpu_s,
-        "dispatch": { "s": t_wide.wall_s, "cpu_s": t_wide.cpu_s, "isa": format!("{:?}", ri::ingest_isa()) },
+        "dispatch": {
+            "s": t_wide.wall_s, "cpu_s": t_wide.cpu_s, "isa": format!("{:?}", ri::ingest_isa()),
+            "avx2_s": t_avx2.map(|t| t.wall_s),
+        },
         "plain_read_s": t_sum.wall_s, "plain_read_cpu_s": t_sum.cpu_s,
         "update_floor_s": {
             "sums": t_floor_sums.wall_s, "welford": t_floor_welford.wall_s,
@@ -388,14 +408,30 @@ fn frame_case(dir: &Path, reps: usize) -> Result<Value, String> {
             &mut ri,
         ));
     });
+    let t_avx2 = (ri::ingest_isa() == ri::IngestIsa::Avx512).then(|| {
+        best_of(reps * 200, || {
+            black_box(ingest_readout(
+                IngestPath::Avx2,
+                &mut cells,
+                &case,
+                (e, p),
+                black_box(&xyz),
+                &mut ri,
+            ));
+        })
+    });
     println!(
-        "frame: {} points ({} accepted) in {:.3} ms ({:.3} ms CPU); {:?} dispatch {:.3} ms",
+        "frame: {} points ({} accepted) in {:.3} ms ({:.3} ms CPU); {:?} dispatch {:.3} ms{}",
         xyz.len() / 3,
         accepted,
         t.wall_s * 1e3,
         t.cpu_s * 1e3,
         ri::ingest_isa(),
-        t_wide.wall_s * 1e3
+        t_wide.wall_s * 1e3,
+        t_avx2.map_or(String::new(), |t| format!(
+            " (Avx2 {:.3} ms)",
+            t.wall_s * 1e3
+        )),
     );
     Ok(json!({
         "cols": case.cols, "rows": case.rows, "cell_m": case.cell_m,
@@ -403,7 +439,10 @@ fn frame_case(dir: &Path, reps: usize) -> Result<Value, String> {
         "extrinsics_row_major": extrinsics_rm, "pose_row_major": pose_rm,
         "xyz": "frame.xyz.f32", "ri": "frame.ri.f32", "ri_core_s": t.wall_s,
         "ri_core_cpu_s": t.cpu_s,
-        "dispatch": { "s": t_wide.wall_s, "cpu_s": t_wide.cpu_s, "isa": format!("{:?}", ri::ingest_isa()) },
+        "dispatch": {
+            "s": t_wide.wall_s, "cpu_s": t_wide.cpu_s, "isa": format!("{:?}", ri::ingest_isa()),
+            "avx2_s": t_avx2.map(|t| t.wall_s),
+        },
     }))
 }
 
