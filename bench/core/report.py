@@ -78,7 +78,8 @@ def main():
     print()
     head = ["grid", "ri-core", "ri-core (CPU time)", "ri, run-time dispatch (1 thread)",
             "ri-core, all cores", "plain read (ceiling)",
-            "cell update alone, cell given: sums / Welford (floors) / Welford cache-blocked",
+            "cell update alone, cell given: sums / Welford (floors) / Welford cache-blocked"
+            " / ri's own (dispatched)",
             "numpy bincount", "scipy binned_statistic_dd", "DuckDB GROUP BY", "Polars group_by",
             "wasm (Node)"]
     print("| " + " | ".join(head) + " |")
@@ -111,15 +112,23 @@ def main():
             # (a counting sort), a reference point for reordering, not a bound. A
             # grid of one band (2^16 cells, in cache anyway) gains nothing from
             # sorting: "–".
+            # The fourth: ri's own block update (the dispatched code, which on
+            # AVX-512 updates sixteen cells at once, so it may pass the scalar
+            # floors), the cells given: the dispatched job against it says what the
+            # transform, the binning and the read of the input cost.
+            own = mps(n, floor["ri_dispatched"]) if "ri_dispatched" in floor else None
+            own_cell = f" / {own:.0f}" if own else " / –"
+            own_ratio = (f", dispatch / ri's own update alone {wide / own:.2f}"
+                         if own and disp else "")
             if g["cols"] * g["rows"] > 1 << 16:
                 blocked = mps(n, floor["welford_blocked"])
-                row.append(f"{sums:.0f} / {welford:.0f} / {blocked:.0f}")
+                row.append(f"{sums:.0f} / {welford:.0f} / {blocked:.0f}{own_cell}")
                 r.append(f"ri / update floor {ours / sums:.2f} (sums), {ours / welford:.2f} "
-                         f"(Welford), {ours / blocked:.2f} (Welford cache-blocked)")
+                         f"(Welford), {ours / blocked:.2f} (Welford cache-blocked)" + own_ratio)
             else:
-                row.append(f"{sums:.0f} / {welford:.0f} / –")
+                row.append(f"{sums:.0f} / {welford:.0f} / –{own_cell}")
                 r.append(f"ri / update floor {ours / sums:.2f} (sums), {ours / welford:.2f} "
-                         "(Welford)")
+                         "(Welford)" + own_ratio)
         else:
             row.append("–")
         for peer in ["numpy", "scipy", "duckdb", "polars"]:

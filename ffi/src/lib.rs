@@ -77,7 +77,8 @@ pub use parallel::threads_for;
 pub use parallel::{ingest_xyz_parallel, ri_grid_ingest_parallel, ParallelIngestError};
 pub use tracked::*;
 pub use wide::{
-    ingest_isa, ingest_planar, ingest_points, ingest_xyz, ingest_xyz_as, IngestIsa, WideCell,
+    ingest_isa, ingest_planar, ingest_points, ingest_xyz, ingest_xyz_as, push_blocks, IngestIsa,
+    WideCell,
 };
 
 use handle::{

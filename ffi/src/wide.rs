@@ -283,6 +283,52 @@ pub fn ingest_points<S: CellStorage<Cell: WideCell>, I: IntoIterator<Item = [f32
     })
 }
 
+/// [`push_blocks`] as a [`Job`].
+struct Blocks<'a, A> {
+    cells: &'a mut [A],
+    slots: &'a [u32],
+    z_m: &'a [f32],
+}
+
+impl<A: WideCell> Blocks<'_, A> {
+    /// The job with the cell update `push`, one ingest block at a time.
+    #[inline(always)]
+    fn run_with(self, push: impl PushBlock<A>) -> (u64, u64) {
+        let (mut accepted, mut full) = (0, 0);
+        let chunks = self.slots.chunks(ri_core::grid::INGEST_BLOCK);
+        for (slots, z_m) in chunks.zip(self.z_m.chunks(ri_core::grid::INGEST_BLOCK)) {
+            let (a, f) = push.push_block(self.cells, slots, z_m, z_m, z_m);
+            accepted += a;
+            full += f;
+        }
+        (accepted, full)
+    }
+}
+
+impl<A: WideCell> Job for Blocks<'_, A> {
+    type Out = (u64, u64);
+    #[inline(always)]
+    fn run(self) -> Self::Out {
+        self.run_with(ri_core::CellsOwn)
+    }
+    #[cfg(all(feature = "std", target_arch = "x86_64", not(miri)))]
+    #[inline(always)]
+    unsafe fn run_avx512(self) -> Self::Out {
+        // SAFETY: the caller's promise, passed on.
+        self.run_with(unsafe { Avx512Push::new() })
+    }
+}
+
+/// The cell update alone, in the widest code this CPU supports: elevation `z_m[i]`
+/// into `cells[slots[i]]` (a slot outside `cells` is no cell), in order, block by
+/// block of [`ri_core::grid::INGEST_BLOCK`] as the grid's ingest does, each block by
+/// the cell's [`ri_core::Accumulator::push_block`] (x and y are passed as `z_m`:
+/// the roughness cell reads only z). Returns `(accepted, cell_full)`. For a caller
+/// that has binned its points itself, and for the bench's floor of the update.
+pub fn push_blocks<A: WideCell>(cells: &mut [A], slots: &[u32], z_m: &[f32]) -> (u64, u64) {
+    wide(Blocks { cells, slots, z_m })
+}
+
 /// Points `start..end` of a caller's strided buffers into `grid`, as a [`Job`].
 struct Strided<'a, S: CellStorage> {
     grid: &'a mut Grid<S>,
@@ -768,6 +814,34 @@ mod tests {
             assert_eq!(stats[k], stats[0], "{k}");
             assert!(bits(&grids[k]) == bits(&grids[0]), "{k}");
         }
+    }
+
+    #[test]
+    fn the_dispatched_update_alone_is_the_portable_block_update() {
+        // ri::push_blocks against ri-core's block update, block by block: the same
+        // cells bit for bit and the same counts, with codes, repeats (a few: the
+        // scattered code; many: runs) and a non-finite elevation.
+        let mut rng = Rng(0x00D1_5EA5);
+        let cells_n = 300;
+        let n = if cfg!(miri) { 300 } else { 20_000 };
+        let mut slots: Vec<u32> = (0..n)
+            .map(|_| (rng.next() % (cells_n as u64 + 30)) as u32)
+            .collect();
+        for k in (0..n / 2).step_by(7) {
+            slots[k + 1] = slots[k];
+        }
+        let mut z: Vec<f32> = (0..n).map(|_| 2.0 + 0.1 * rng.unit()).collect();
+        z[n / 3] = f32::NAN;
+        let mut want = vec![Welford::EMPTY; cells_n];
+        let mut counts = (0, 0);
+        for (s, z) in slots.chunks(128).zip(z.chunks(128)) {
+            let (a, f) = <Welford as ri_core::Accumulator>::push_block(&mut want, s, z, z, z);
+            counts = (counts.0 + a, counts.1 + f);
+        }
+        let mut got = vec![Welford::EMPTY; cells_n];
+        assert_eq!(push_blocks(&mut got, &slots, &z), counts);
+        assert!(counts.0 > (n as u64) * 8 / 10, "{counts:?}");
+        assert!(bits(&got) == bits(&want));
     }
 
     #[test]

@@ -307,13 +307,26 @@ fn grid_case(dir: &Path, case: &GridCase, n: usize, reps: usize) -> Result<Value
         );
         black_box(&floor_cells);
     });
+    // ri's own block update (the dispatched code: AVX-512 here), the cells given: what
+    // is left of ri's job without the transform, the choice of cell and the read of xyz.
+    let mut ri_cells = vec![Welford::EMPTY; cells_n];
+    let t_floor_ri = best_of(reps, || {
+        ri_cells.fill(Welford::EMPTY);
+        black_box(ri::push_blocks(
+            &mut ri_cells,
+            black_box(&slots),
+            black_box(&z_m),
+        ));
+    });
     println!(
         "{:>5} grid, the cell update alone (cell given): sums {:.1} M points/s, Welford {:.1}, \
-         Welford cache-blocked {:.1}",
+         Welford cache-blocked {:.1}, ri's own ({:?}) {:.1}",
         case.name,
         n as f64 / t_floor_sums.wall_s / 1e6,
         n as f64 / t_floor_welford.wall_s / 1e6,
-        n as f64 / t_floor_blocked.wall_s / 1e6
+        n as f64 / t_floor_blocked.wall_s / 1e6,
+        ri::ingest_isa(),
+        n as f64 / t_floor_ri.wall_s / 1e6
     );
     println!(
         "{:>5} grid, all {threads} cores: {:.1} M points/s (independent chunks, no merge: {:.1})",
@@ -350,7 +363,7 @@ fn grid_case(dir: &Path, case: &GridCase, n: usize, reps: usize) -> Result<Value
         "plain_read_s": t_sum.wall_s, "plain_read_cpu_s": t_sum.cpu_s,
         "update_floor_s": {
             "sums": t_floor_sums.wall_s, "welford": t_floor_welford.wall_s,
-            "welford_blocked": t_floor_blocked.wall_s,
+            "welford_blocked": t_floor_blocked.wall_s, "ri_dispatched": t_floor_ri.wall_s,
         },
         "parallel": { "s": t_par.wall_s, "threads": threads, "independent_chunks_s": t_split.wall_s },
     }))
