@@ -388,7 +388,10 @@ impl Welford {
 /// Points in the same cell as the point before them, from which a block takes the run
 /// path. A few such pairs (a random cloud over a small grid has one every twenty
 /// blocks) cost a store-to-load wait each on the per-point path, less than the run
-/// path's scan; a camera row has dozens.
+/// path's scan; a camera row has dozens. (The two paths round differently in the last
+/// bits, both well within the tests' tolerances against an f64 two-pass reference; 1
+/// until 2026-12-15, so cells of blocks with 1 to 7 such pairs changed in their last
+/// bits then.)
 const RUNS_FROM_REPEATS: u32 = 8;
 
 /// What [`Welford::push_block_unless_scattered`] did with a block.

@@ -14,7 +14,9 @@
 //!    for bit.
 //! 3. The transpose back, and sixteen 16-byte stores.
 //!
-//! Two points of one vector in one cell would each start from the cell's old state.
+//! [`push_block`] sends the roughness cell's scattered blocks here (any other cell,
+//! and any other block, take ri-core's own code). Two points of one vector in one
+//! cell would each start from the cell's old state.
 //! `vpconflictd` finds them: a lane whose cell an earlier lane also holds is
 //! *deferred*, left unchanged in the vector step and pushed afterwards, in order, by
 //! the scalar [`Welford::push`]. The stores go from the last lane to the first, so a
@@ -23,50 +25,43 @@
 //! writes a scratch cell of its own instead; a cell whose count is `u32::MAX` is
 //! stored back unchanged and counted as full, as the scalar loop counts it.
 
+use core::any::TypeId;
 use core::arch::x86_64::*;
 
-use ri_core::{Accumulator, BlockOutcome, PlaneFit, Tracked, Welford, Welford64};
+use ri_core::{Accumulator, BlockOutcome, Welford};
 
-/// A grid cell with a block update in AVX-512 code where it has one; the default is
-/// its portable [`Accumulator::push_block`]. Implemented for every cell of ri-core;
-/// only [`Welford`], the roughness cell, has vector code.
-pub trait WideCell: Accumulator {
-    /// [`Accumulator::push_block`], the same cells and counts bit for bit.
-    ///
-    /// # Safety
-    /// The CPU must have AVX-512 F and CD (the caller asked at run time).
-    #[inline(always)]
-    unsafe fn push_block_avx512(
-        cells: &mut [Self],
-        slots: &[u32],
-        x_m: &[f32],
-        y_m: &[f32],
-        z_m: &[f32],
-    ) -> (u64, u64) {
-        Self::push_block(cells, slots, x_m, y_m, z_m)
+/// `A`'s [`Accumulator::push_block`], the same cells and counts bit for bit: for the
+/// roughness cell ([`Welford`]) the AVX-512 update of scattered blocks, for any
+/// other cell its own portable code.
+///
+/// # Safety
+/// The CPU must have AVX-512 F and CD.
+#[inline(always)]
+pub(crate) unsafe fn push_block<A: Accumulator + 'static>(
+    cells: &mut [A],
+    slots: &[u32],
+    x_m: &[f32],
+    y_m: &[f32],
+    z_m: &[f32],
+) -> (u64, u64) {
+    // Decided at compile time for each `A` (the type ids are constants).
+    if TypeId::of::<A>() != TypeId::of::<Welford>() {
+        return A::push_block(cells, slots, x_m, y_m, z_m);
     }
-}
-
-impl WideCell for Tracked {}
-impl WideCell for PlaneFit {}
-impl WideCell for Welford64 {}
-
-impl WideCell for Welford {
-    #[inline(always)]
-    unsafe fn push_block_avx512(
-        cells: &mut [Self],
-        slots: &[u32],
-        _x_m: &[f32],
-        _y_m: &[f32],
-        z_m: &[f32],
-    ) -> (u64, u64) {
-        // ri-core picks the path (runs, non-finite elevations: its own code); only
-        // the blocks of scattered, finite points come here.
-        match Welford::push_block_unless_scattered(cells, slots, z_m) {
-            BlockOutcome::Pushed(accepted, full) => (accepted, full),
-            // SAFETY: the caller's promise: the CPU has AVX-512 F and CD.
-            BlockOutcome::Scattered { .. } => unsafe { push_scattered(cells, slots, z_m) },
-        }
+    let (len, data) = (cells.len(), cells.as_mut_ptr().cast::<Welford>());
+    // SAFETY: `A` is `Welford` (same type id), so this is the same slice, retyped.
+    let cells = unsafe { core::slice::from_raw_parts_mut(data, len) };
+    // Slots at or above 2³² − 3 are codes for "no cell" in ri-core's block pass; a
+    // slice that long (64 GiB) has cells there: its portable code decides.
+    if len >= (u32::MAX - 2) as usize {
+        return Welford::push_block(cells, slots, x_m, y_m, z_m);
+    }
+    // ri-core picks the path (runs, non-finite elevations: its own code); only the
+    // blocks of scattered, finite points come here.
+    match Welford::push_block_unless_scattered(cells, slots, z_m) {
+        BlockOutcome::Pushed(accepted, full) => (accepted, full),
+        // SAFETY: the caller's promise: the CPU has AVX-512 F and CD.
+        BlockOutcome::Scattered { .. } => unsafe { push_scattered(cells, slots, z_m) },
     }
 }
 
@@ -85,13 +80,11 @@ const _: () = assert!(core::mem::align_of::<Welford>() == 4);
 #[target_feature(enable = "avx512f,avx512cd")]
 unsafe fn push_scattered(cells: &mut [Welford], slots: &[u32], z_m: &[f32]) -> (u64, u64) {
     let n = slots.len().min(z_m.len());
-    // A slot is a cell below this (codes for "no cell" are near u32::MAX); a grid
-    // with 2³² cells or more has no codes in its slots (ri-core's block path is off).
+    // A slot is a cell below this (codes for "no cell" are near u32::MAX; the caller
+    // sends no slice of 2³² − 3 cells or more).
     let len = u32::try_from(cells.len()).unwrap_or(u32::MAX);
-    let base = cells.as_mut_ptr().cast::<f32>();
     let mut scratch = [Welford::EMPTY; 16];
     let scratch_addr = scratch.as_mut_ptr().expose_provenance() as i64;
-    let base_addr = base.expose_provenance() as i64;
     let (mut accepted, mut full) = (0_u64, 0_u64);
     let mut addrs = [0_u64; 16];
     // SAFETY (the whole body): intrinsics of the features this function is compiled
@@ -101,10 +94,13 @@ unsafe fn push_scattered(cells: &mut [Welford], slots: &[u32], z_m: &[f32]) -> (
         let lane_bytes = _mm512_set_epi64(112, 96, 80, 64, 48, 32, 16, 0);
         let scratch_lo = _mm512_add_epi64(_mm512_set1_epi64(scratch_addr), lane_bytes);
         let scratch_hi = _mm512_add_epi64(scratch_lo, _mm512_set1_epi64(128));
-        let base_v = _mm512_set1_epi64(base_addr);
         let len_v = _mm512_set1_epi32(len as i32);
         let mut i = 0;
         while i + 16 <= n {
+            // The cells' address, taken (and exposed) afresh for each vector: the
+            // deferred lanes below reborrow `cells`, which ends an older pointer's
+            // right to them.
+            let base_v = _mm512_set1_epi64(cells.as_mut_ptr().expose_provenance() as i64);
             let slot = _mm512_loadu_si512(slots.as_ptr().add(i).cast());
             let z = _mm512_loadu_ps(z_m.as_ptr().add(i));
             let in_cell: __mmask16 = _mm512_cmplt_epu32_mask(slot, len_v);
@@ -338,7 +334,7 @@ mod tests {
                 }
                 let want = Welford::push_block(&mut a, &slots, &z, &z, &z);
                 // SAFETY: as above.
-                let got = unsafe { Welford::push_block_avx512(&mut b, &slots, &z, &z, &z) };
+                let got = unsafe { push_block(&mut b, &slots, &z, &z, &z) };
                 assert_eq!(got, want);
             }
             assert!(bits(&a) == bits(&b), "kind {kind}");

@@ -78,7 +78,6 @@ pub use parallel::{ingest_xyz_parallel, ri_grid_ingest_parallel, ParallelIngestE
 pub use tracked::*;
 pub use wide::{
     ingest_isa, ingest_planar, ingest_points, ingest_xyz, ingest_xyz_as, push_blocks, IngestIsa,
-    WideCell,
 };
 
 use handle::{

@@ -4,31 +4,27 @@
 //! (x86-64 without AVX, a Cortex-M4F, wasm SIMD128): on x86-64 its block pass runs
 //! in SSE2's four lanes. Its ingest forms are generic and inlined down to the
 //! per-point code (`#[inline(always)]`), so a caller compiled with more target
-//! features gets the whole hot loop in those instructions. Here that caller is
-//! [`run_avx2`]: a function compiled for AVX2 (eight `f32` lanes, three-operand
-//! instructions, 32-bit multiplies), chosen once per call by the CPU's own answer
-//! (`is_x86_feature_detected!`, which caches it), so one binary serves every x86-64
-//! machine and falls back to the portable code elsewhere.
+//! features gets the whole hot loop in those instructions. Here those callers are
+//! [`run_avx2`] (AVX2: eight `f32` lanes, three-operand instructions, 32-bit
+//! multiplies) and [`run_avx512`] (x86-64-v4: sixteen lanes and mask registers, with
+//! the roughness cell's update of scattered blocks in AVX-512 code of its own,
+//! `avx512.rs`, through the core's `ingest_*_with` hook), chosen once per call by the
+//! CPU's own answer (`is_x86_feature_detected!`, which caches it), so one binary
+//! serves every x86-64 machine and falls back to the portable code elsewhere.
 //!
 //! Same results, bit for bit: the transform keeps glam's order of operations, and
 //! Rust never lets LLVM contract a multiply and an add into a fused one, so enabling
-//! `fma` changes no rounding (the tests below compare every cell's bits with the
-//! portable path's). Only speed differs.
+//! `fma` changes no rounding; the AVX-512 update does ri-core's scalar step lane by
+//! lane (the tests below compare every cell's bits with the portable path's). Only
+//! speed differs.
 
-use ri_core::{CellStorage, Grid, IngestError, IngestStats, PushBlock};
+use ri_core::grid::INGEST_BLOCK;
+use ri_core::{CellStorage, Grid, IngestError, IngestStats, PushBlock, Welford};
 
-#[cfg(all(feature = "std", target_arch = "x86_64", not(miri)))]
-pub use crate::avx512::WideCell;
 use crate::StridedPoints;
 
-/// Elsewhere no cell has AVX-512 code: the bound every cell meets.
-#[cfg(not(all(feature = "std", target_arch = "x86_64", not(miri))))]
-pub trait WideCell: ri_core::Accumulator {}
-#[cfg(not(all(feature = "std", target_arch = "x86_64", not(miri))))]
-impl<A: ri_core::Accumulator> WideCell for A {}
-
 /// Which code the dispatched ingest forms ([`ingest_xyz`] and its siblings) run.
-/// Non-exhaustive: a wider one (AVX-512) may follow.
+/// Non-exhaustive: another may follow.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[non_exhaustive]
 pub enum IngestIsa {
@@ -137,36 +133,43 @@ unsafe fn run_avx512<J: Job>(job: J) -> J::Out {
     unsafe { job.run_avx512() }
 }
 
-/// The cells' AVX-512 block update ([`WideCell::push_block_avx512`]) as the core's
-/// ingest takes it. Made only by [`Avx512Push::new`], whose caller promises the CPU.
 #[cfg(all(feature = "std", target_arch = "x86_64", not(miri)))]
-#[derive(Clone, Copy)]
-struct Avx512Push(());
+use avx512_push::Avx512Push;
 
+/// In a module of its own, so that nothing else can make one (its field is private).
 #[cfg(all(feature = "std", target_arch = "x86_64", not(miri)))]
-impl Avx512Push {
-    /// # Safety
-    /// The CPU must have AVX-512 F and CD: the value calls code compiled for them.
-    #[inline(always)]
-    unsafe fn new() -> Self {
-        Self(())
+mod avx512_push {
+    use ri_core::Accumulator;
+
+    /// The cells' AVX-512 block update (`crate::avx512::push_block`) as the core's
+    /// ingest takes it. Made only by [`Avx512Push::new`], whose caller promises the
+    /// CPU.
+    #[derive(Clone, Copy)]
+    pub(crate) struct Avx512Push(());
+
+    impl Avx512Push {
+        /// # Safety
+        /// The CPU must have AVX-512 F and CD: the value calls code compiled for them.
+        #[inline(always)]
+        pub(crate) unsafe fn new() -> Self {
+            Self(())
+        }
     }
-}
 
-#[cfg(all(feature = "std", target_arch = "x86_64", not(miri)))]
-impl<A: WideCell> ri_core::PushBlock<A> for Avx512Push {
-    #[inline(always)]
-    fn push_block(
-        &self,
-        cells: &mut [A],
-        slots: &[u32],
-        x_m: &[f32],
-        y_m: &[f32],
-        z_m: &[f32],
-    ) -> (u64, u64) {
-        // SAFETY: a value of this type exists only where the CPU has AVX-512 F and
-        // CD (`Avx512Push::new`'s contract).
-        unsafe { A::push_block_avx512(cells, slots, x_m, y_m, z_m) }
+    impl<A: Accumulator + 'static> ri_core::PushBlock<A> for Avx512Push {
+        #[inline(always)]
+        fn push_block(
+            &self,
+            cells: &mut [A],
+            slots: &[u32],
+            x_m: &[f32],
+            y_m: &[f32],
+            z_m: &[f32],
+        ) -> (u64, u64) {
+            // SAFETY: a value of this type exists only where the CPU has AVX-512 F
+            // and CD (`Avx512Push::new`'s contract).
+            unsafe { crate::avx512::push_block(cells, slots, x_m, y_m, z_m) }
+        }
     }
 }
 
@@ -176,7 +179,7 @@ struct Xyz<'a, S: CellStorage> {
     xyz_m: &'a [f32],
 }
 
-impl<S: CellStorage<Cell: WideCell>> Job for Xyz<'_, S> {
+impl<S: CellStorage<Cell: 'static>> Job for Xyz<'_, S> {
     type Out = Result<IngestStats, IngestError>;
     #[inline(always)]
     fn run(self) -> Self::Out {
@@ -191,19 +194,22 @@ impl<S: CellStorage<Cell: WideCell>> Job for Xyz<'_, S> {
     }
 }
 
-/// [`Grid::ingest_xyz`] in the widest code this CPU supports: AVX2 on an x86-64 host
-/// that has it (see [`ingest_isa`]), the portable code elsewhere. The cells come out
-/// bit for bit as `grid.ingest_xyz(xyz_m)` leaves them, and so do the stats.
-pub fn ingest_xyz<S: CellStorage<Cell: WideCell>>(
+/// [`Grid::ingest_xyz`] in the widest code this CPU supports: AVX-512 or AVX2 on an
+/// x86-64 host that has it (see [`ingest_isa`]), the portable code elsewhere. The
+/// cells come out bit for bit as `grid.ingest_xyz(xyz_m)` leaves them, and so do the
+/// stats. Any cell type (`'static`, as every cell of ri-core is); only the roughness
+/// cell ([`Welford`]) has an AVX-512 update of its own.
+pub fn ingest_xyz<S: CellStorage<Cell: 'static>>(
     grid: &mut Grid<S>,
     xyz_m: &[f32],
 ) -> Result<IngestStats, IngestError> {
     wide(Xyz { grid, xyz_m })
 }
 
-/// [`ingest_xyz`] in the code `isa` says ([`IngestIsa::Avx2`] on a CPU without it:
-/// the portable code): to compare the two paths, or to time one.
-pub fn ingest_xyz_as<S: CellStorage<Cell: WideCell>>(
+/// [`ingest_xyz`] in the code `isa` says (an ISA the CPU does not have: the widest
+/// below it that it has, e.g. [`IngestIsa::Avx512`] on an AVX2-only CPU runs the AVX2
+/// code): to compare the paths, or to time one.
+pub fn ingest_xyz_as<S: CellStorage<Cell: 'static>>(
     isa: IngestIsa,
     grid: &mut Grid<S>,
     xyz_m: &[f32],
@@ -217,7 +223,7 @@ struct Planar<'a, S: CellStorage> {
     xyz_m: [&'a [f32]; 3],
 }
 
-impl<S: CellStorage<Cell: WideCell>> Job for Planar<'_, S> {
+impl<S: CellStorage<Cell: 'static>> Job for Planar<'_, S> {
     type Out = Result<IngestStats, IngestError>;
     #[inline(always)]
     fn run(self) -> Self::Out {
@@ -236,7 +242,7 @@ impl<S: CellStorage<Cell: WideCell>> Job for Planar<'_, S> {
 
 /// [`Grid::ingest_planar`] in the widest code this CPU supports (see
 /// [`ingest_xyz`]); the same cells and stats, bit for bit.
-pub fn ingest_planar<S: CellStorage<Cell: WideCell>>(
+pub fn ingest_planar<S: CellStorage<Cell: 'static>>(
     grid: &mut Grid<S>,
     x_m: &[f32],
     y_m: &[f32],
@@ -254,7 +260,7 @@ struct Points<'a, S: CellStorage, I> {
     points: I,
 }
 
-impl<S: CellStorage<Cell: WideCell>, I: IntoIterator<Item = [f32; 3]>> Job for Points<'_, S, I> {
+impl<S: CellStorage<Cell: 'static>, I: IntoIterator<Item = [f32; 3]>> Job for Points<'_, S, I> {
     type Out = IngestStats;
     #[inline(always)]
     fn run(self) -> IngestStats {
@@ -273,7 +279,7 @@ impl<S: CellStorage<Cell: WideCell>, I: IntoIterator<Item = [f32; 3]>> Job for P
 /// [`ingest_xyz`]); the same cells and stats, bit for bit. The iterator's own code
 /// is compiled for that CPU too where the compiler inlines it (a simple adapter
 /// over a slice is).
-pub fn ingest_points<S: CellStorage<Cell: WideCell>, I: IntoIterator<Item = [f32; 3]>>(
+pub fn ingest_points<S: CellStorage<Cell: 'static>, I: IntoIterator<Item = [f32; 3]>>(
     grid: &mut Grid<S>,
     points_sensor_m: I,
 ) -> IngestStats {
@@ -284,19 +290,20 @@ pub fn ingest_points<S: CellStorage<Cell: WideCell>, I: IntoIterator<Item = [f32
 }
 
 /// [`push_blocks`] as a [`Job`].
-struct Blocks<'a, A> {
-    cells: &'a mut [A],
+struct Blocks<'a> {
+    cells: &'a mut [Welford],
     slots: &'a [u32],
     z_m: &'a [f32],
 }
 
-impl<A: WideCell> Blocks<'_, A> {
+impl Blocks<'_> {
     /// The job with the cell update `push`, one ingest block at a time.
     #[inline(always)]
-    fn run_with(self, push: impl PushBlock<A>) -> (u64, u64) {
+    fn run_with(self, push: impl PushBlock<Welford>) -> (u64, u64) {
         let (mut accepted, mut full) = (0, 0);
-        let chunks = self.slots.chunks(ri_core::grid::INGEST_BLOCK);
-        for (slots, z_m) in chunks.zip(self.z_m.chunks(ri_core::grid::INGEST_BLOCK)) {
+        let chunks = self.slots.chunks(INGEST_BLOCK);
+        for (slots, z_m) in chunks.zip(self.z_m.chunks(INGEST_BLOCK)) {
+            // The roughness cell reads only the elevations.
             let (a, f) = push.push_block(self.cells, slots, z_m, z_m, z_m);
             accepted += a;
             full += f;
@@ -305,7 +312,7 @@ impl<A: WideCell> Blocks<'_, A> {
     }
 }
 
-impl<A: WideCell> Job for Blocks<'_, A> {
+impl Job for Blocks<'_> {
     type Out = (u64, u64);
     #[inline(always)]
     fn run(self) -> Self::Out {
@@ -319,13 +326,15 @@ impl<A: WideCell> Job for Blocks<'_, A> {
     }
 }
 
-/// The cell update alone, in the widest code this CPU supports: elevation `z_m[i]`
-/// into `cells[slots[i]]` (a slot outside `cells` is no cell), in order, block by
-/// block of [`ri_core::grid::INGEST_BLOCK`] as the grid's ingest does, each block by
-/// the cell's [`ri_core::Accumulator::push_block`] (x and y are passed as `z_m`:
-/// the roughness cell reads only z). Returns `(accepted, cell_full)`. For a caller
-/// that has binned its points itself, and for the bench's floor of the update.
-pub fn push_blocks<A: WideCell>(cells: &mut [A], slots: &[u32], z_m: &[f32]) -> (u64, u64) {
+/// The roughness cells' update alone, in the widest code this CPU supports:
+/// elevation `z_m[i]` (metres) into `cells[slots[i]]`, in order, block by block of
+/// [`INGEST_BLOCK`] as a grid's ingest does, each block by [`Welford`]'s
+/// [`ri_core::Accumulator::push_block`]. A slot outside `cells` is no cell (and, as
+/// in the grid's codes, so are slots from 2³² − 3 up, which only a slice of 64 GiB
+/// could hold). Returns `(accepted, cell_full)`; the same cells, bit for bit, as the
+/// portable code. For a caller that has binned its points itself, and for the
+/// bench's floor of the update.
+pub fn push_blocks(cells: &mut [Welford], slots: &[u32], z_m: &[f32]) -> (u64, u64) {
     wide(Blocks { cells, slots, z_m })
 }
 
@@ -337,7 +346,7 @@ struct Strided<'a, S: CellStorage> {
     end: usize,
 }
 
-impl<S: CellStorage<Cell: WideCell>> Strided<'_, S> {
+impl<S: CellStorage<Cell: 'static>> Strided<'_, S> {
     /// The job with the cell update `push`.
     #[inline(always)]
     fn run_with(self, push: impl PushBlock<S::Cell> + Copy) -> IngestStats {
@@ -361,7 +370,7 @@ impl<S: CellStorage<Cell: WideCell>> Strided<'_, S> {
     }
 }
 
-impl<S: CellStorage<Cell: WideCell>> Job for Strided<'_, S> {
+impl<S: CellStorage<Cell: 'static>> Job for Strided<'_, S> {
     type Out = IngestStats;
     #[inline(always)]
     fn run(self) -> IngestStats {
@@ -377,7 +386,7 @@ impl<S: CellStorage<Cell: WideCell>> Job for Strided<'_, S> {
 
 /// The C ABI's ingest of points `start..end` (clamped to the buffers' `n`), in the
 /// widest code this CPU supports.
-pub(crate) fn ingest_strided<S: CellStorage<Cell: WideCell>>(
+pub(crate) fn ingest_strided<S: CellStorage<Cell: 'static>>(
     grid: &mut Grid<S>,
     points: &StridedPoints,
     start: usize,

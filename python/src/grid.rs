@@ -278,7 +278,7 @@ fn row_major(a: &ri_core::glam::Affine3A) -> [f32; 16] {
 /// Feeds an `(N, 3)` float32 view to the core without copying it: a C-contiguous
 /// array as interleaved xyz, a Fortran-ordered one as three planes, anything else
 /// point by point through its strides.
-pub(crate) fn ingest_f32<S: CellStorage<Cell: ri::WideCell>>(
+pub(crate) fn ingest_f32<S: CellStorage<Cell: 'static>>(
     grid: &mut Grid<S>,
     v: ArrayView2<'_, f32>,
 ) -> IngestStats {
@@ -299,7 +299,7 @@ pub(crate) fn ingest_f32<S: CellStorage<Cell: ri::WideCell>>(
 
 /// Feeds an `(N, 3)` float64 view to the core, any layout, narrowing each coordinate
 /// to the grid's f32 as it is read (no float32 copy of the array is made).
-pub(crate) fn ingest_f64<S: CellStorage<Cell: ri::WideCell>>(
+pub(crate) fn ingest_f64<S: CellStorage<Cell: 'static>>(
     grid: &mut Grid<S>,
     v: ArrayView2<'_, f64>,
 ) -> IngestStats {
