@@ -1,9 +1,11 @@
-//! The Welford cell update in AVX-512, sixteen points at a time (hosted x86-64).
+//! The Welford cell update in AVX-512, sixteen or eight points at a time (hosted
+//! x86-64).
 //!
 //! ri-core's portable update of a block of scattered points (one per cell, no two
 //! neighbours in one cell) is a scalar loop: per point a bounds check, a full-count
 //! check, the first-sample shift and Welford's step, about 25 instructions. Here a
-//! vector of sixteen points does the same work:
+//! vector of sixteen points (eight for a grid that fits in the cache: see
+//! [`WIDE_ABOVE_CELLS`]) does the same work:
 //!
 //! 1. The sixteen 16-byte cells are loaded whole, four to a 512-bit register, and a
 //!    4 × 4 transpose in each 128-bit lane turns them into four registers of counts,
@@ -35,7 +37,7 @@ use ri_core::{Accumulator, BlockOutcome, Welford};
 /// other cell its own portable code.
 ///
 /// # Safety
-/// The CPU must have AVX-512 F and CD.
+/// The CPU must have AVX-512 F, CD and VL.
 #[inline(always)]
 pub(crate) unsafe fn push_block<A: Accumulator + 'static>(
     cells: &mut [A],
@@ -60,8 +62,12 @@ pub(crate) unsafe fn push_block<A: Accumulator + 'static>(
     // blocks of scattered, finite points come here.
     match Welford::push_block_unless_scattered(cells, slots, z_m) {
         BlockOutcome::Pushed(accepted, full) => (accepted, full),
-        // SAFETY: the caller's promise: the CPU has AVX-512 F and CD.
-        BlockOutcome::Scattered { .. } => unsafe { push_scattered(cells, slots, z_m) },
+        // SAFETY: the caller's promise: the CPU has AVX-512 F, CD and VL.
+        BlockOutcome::Scattered { .. } if len > WIDE_ABOVE_CELLS => unsafe {
+            push_scattered(cells, slots, z_m)
+        },
+        // SAFETY: as above.
+        BlockOutcome::Scattered { .. } => unsafe { push_scattered_8(cells, slots, z_m) },
     }
 }
 
@@ -190,6 +196,135 @@ unsafe fn push_scattered(cells: &mut [Welford], slots: &[u32], z_m: &[f32]) -> (
     (accepted, full)
 }
 
+/// Cells (16 B each) above which a scattered block goes sixteen points at a time
+/// ([`push_scattered`]), at or below eight ([`push_scattered_8`]): 1 MiB, half of a
+/// core's L2 on the machines measured. In cache, eight lanes are faster (their
+/// in-lane shuffles and 128-bit inserts use two ports, a 512-bit shuffle one: about
+/// 800 against 650 M points/s for the update alone over 2 500 cells); beyond it,
+/// sixteen (more misses in flight: about 200 against 150 over a million cells).
+const WIDE_ABOVE_CELLS: usize = 1 << 16;
+
+/// [`push_scattered`] eight points at a time, in 256-bit registers: the same
+/// steps, with two cells to a register, each 128-bit half a cell.
+///
+/// # Safety
+/// The CPU must have AVX-512 F, CD and VL.
+#[target_feature(enable = "avx2,avx512f,avx512cd,avx512vl")]
+unsafe fn push_scattered_8(cells: &mut [Welford], slots: &[u32], z_m: &[f32]) -> (u64, u64) {
+    let n = slots.len().min(z_m.len());
+    let len = u32::try_from(cells.len()).unwrap_or(u32::MAX);
+    let mut scratch = [Welford::EMPTY; 8];
+    let (mut accepted, mut full) = (0_u64, 0_u64);
+    let mut at = [core::ptr::null_mut::<f32>(); 8];
+    // SAFETY (the whole body): intrinsics of the features this function is compiled
+    // for; every pointer is into `cells` (a lane's cell, `slot < len`) or into
+    // `scratch` (a lane's own), or within `slots` / `z_m` (`i + 8 <= n`).
+    unsafe {
+        let len_v = _mm256_set1_epi32(len as i32);
+        let mut i = 0;
+        while i + 8 <= n {
+            // Taken afresh for each vector (see `push_scattered`).
+            let base = cells.as_mut_ptr().cast::<f32>();
+            let own = scratch.as_mut_ptr().cast::<f32>();
+            let slot = _mm256_loadu_si256(slots.as_ptr().add(i).cast());
+            let z = _mm256_loadu_ps(z_m.as_ptr().add(i));
+            let in_cell: __mmask8 = _mm256_cmplt_epu32_mask(slot, len_v);
+            let earlier = _mm256_and_si256(
+                _mm256_conflict_epi32(slot),
+                _mm256_set1_epi32(i32::from(in_cell)),
+            );
+            let deferred = _mm256_test_epi32_mask(earlier, earlier) & in_cell;
+            // Each lane's address, in general registers (a vector's lanes would go
+            // out through the one 512-bit shuffle port).
+            for (j, at) in at.iter_mut().enumerate() {
+                let s = *slots.get_unchecked(i + j);
+                *at = if s < len {
+                    base.add(4 * s as usize)
+                } else {
+                    own.add(4 * j)
+                };
+            }
+            // Register k holds the cells of lanes k and k + 4, so that after the
+            // in-lane transposes lane j is point j.
+            let load = |k: usize| {
+                let low = _mm256_castps128_ps256(_mm_loadu_ps(at[k]));
+                _mm256_insertf128_ps::<1>(low, _mm_loadu_ps(at[k + 4]))
+            };
+            let [count, shift, mean, m2] = transpose_8([load(0), load(1), load(2), load(3)]);
+            let count = _mm256_castps_si256(count);
+            let live = in_cell & !deferred;
+            let is_full = _mm256_mask_cmpeq_epi32_mask(live, count, _mm256_set1_epi32(-1));
+            let step = live & !is_full;
+            let empty = _mm256_cmpeq_epi32_mask(count, _mm256_setzero_si256());
+            let first = _mm256_maskz_mov_epi32(empty, _mm256_castps_si256(z));
+            let shift_new = _mm256_castsi256_ps(_mm256_or_si256(_mm256_castps_si256(shift), first));
+            let x = _mm256_sub_ps(z, shift_new);
+            let count_new = _mm256_add_epi32(count, _mm256_set1_epi32(1));
+            // (u32 → f32 rounds to nearest in the 512-bit form; the upper half is
+            // zeros and dropped.)
+            let count_f =
+                _mm512_castps512_ps256(_mm512_cvtepu32_ps(_mm512_zextsi256_si512(count_new)));
+            let delta = _mm256_sub_ps(x, mean);
+            let mean_new = _mm256_add_ps(mean, _mm256_div_ps(delta, count_f));
+            let m2_new = _mm256_add_ps(m2, _mm256_mul_ps(delta, _mm256_sub_ps(x, mean_new)));
+            let out = transpose_8([
+                _mm256_mask_mov_ps(
+                    _mm256_castsi256_ps(count),
+                    step,
+                    _mm256_castsi256_ps(count_new),
+                ),
+                _mm256_mask_mov_ps(shift, step, shift_new),
+                _mm256_mask_mov_ps(mean, step, mean_new),
+                _mm256_mask_mov_ps(m2, step, m2_new),
+            ]);
+            // Last lane first.
+            for k in (0..4).rev() {
+                _mm_storeu_ps(at[k + 4], _mm256_extractf128_ps::<1>(out[k]));
+            }
+            for k in (0..4).rev() {
+                _mm_storeu_ps(at[k], _mm256_castps256_ps128(out[k]));
+            }
+            accepted += u64::from(step.count_ones());
+            full += u64::from(is_full.count_ones());
+            let mut rest = deferred;
+            while rest != 0 {
+                let j = rest.trailing_zeros() as usize;
+                rest &= rest - 1;
+                if let (Some(&slot), Some(&z)) = (slots.get(i + j), z_m.get(i + j)) {
+                    let (a, f) = push_one(cells, slot, z);
+                    accepted += a;
+                    full += f;
+                }
+            }
+            i += 8;
+        }
+        for (&slot, &z) in slots.iter().zip(z_m).take(n).skip(i) {
+            let (a, f) = push_one(cells, slot, z);
+            accepted += a;
+            full += f;
+        }
+    }
+    (accepted, full)
+}
+
+/// [`transpose`] in 256-bit registers.
+#[target_feature(enable = "avx")]
+#[inline]
+fn transpose_8(r: [__m256; 4]) -> [__m256; 4] {
+    let pd = _mm256_castps_pd;
+    let ps = _mm256_castpd_ps;
+    let t0 = _mm256_unpacklo_ps(r[0], r[1]);
+    let t1 = _mm256_unpackhi_ps(r[0], r[1]);
+    let t2 = _mm256_unpacklo_ps(r[2], r[3]);
+    let t3 = _mm256_unpackhi_ps(r[2], r[3]);
+    [
+        ps(_mm256_unpacklo_pd(pd(t0), pd(t2))),
+        ps(_mm256_unpackhi_pd(pd(t0), pd(t2))),
+        ps(_mm256_unpacklo_pd(pd(t1), pd(t3))),
+        ps(_mm256_unpackhi_pd(pd(t1), pd(t3))),
+    ]
+}
+
 /// One point by the scalar step: `(1, 0)` accepted, `(0, 1)` full, `(0, 0)` no cell.
 #[inline(always)]
 fn push_one(cells: &mut [Welford], slot: u32, z_m: f32) -> (u64, u64) {
@@ -236,7 +371,9 @@ mod tests {
     }
 
     fn has_avx512() -> bool {
-        std::is_x86_feature_detected!("avx512f") && std::is_x86_feature_detected!("avx512cd")
+        std::is_x86_feature_detected!("avx512f")
+            && std::is_x86_feature_detected!("avx512cd")
+            && std::is_x86_feature_detected!("avx512vl")
     }
 
     fn bits(cells: &[Welford]) -> Vec<(u32, u32, u32, u32)> {
@@ -259,9 +396,9 @@ mod tests {
     }
 
     #[test]
-    fn sixteen_lanes_push_as_one_point_at_a_time_does() {
+    fn sixteen_and_eight_lanes_push_as_one_point_at_a_time_does() {
         if !has_avx512() {
-            eprintln!("this CPU has no AVX-512 F and CD: nothing to compare");
+            eprintln!("this CPU has no AVX-512 F, CD and VL: nothing to compare");
             return;
         }
         let mut rng = Rng(0xA5A5_1234_5678_9ABC);
@@ -291,11 +428,19 @@ mod tests {
                 let z: Vec<f32> = (0..n)
                     .map(|_| 1234.0 + (rng.next() >> 40) as f32 * 1e-6)
                     .collect();
+                let mut c = a.clone();
                 let want = one_by_one(&mut a, &slots, &z);
-                // SAFETY: the CPU has AVX-512 F and CD (asked above).
+                // SAFETY: the CPU has AVX-512 F, CD and VL (asked above).
                 let got = unsafe { push_scattered(&mut b, &slots, &z) };
                 assert_eq!(got, want, "{cells_n} cells, {n} points");
                 assert!(bits(&a) == bits(&b), "{cells_n} cells, {n} points");
+                // SAFETY: as above.
+                let got = unsafe { push_scattered_8(&mut c, &slots, &z) };
+                assert_eq!(got, want, "eight lanes, {cells_n} cells, {n} points");
+                assert!(
+                    bits(&a) == bits(&c),
+                    "eight lanes, {cells_n} cells, {n} points"
+                );
                 compared += want.0 + want.1;
             }
         }
@@ -305,7 +450,7 @@ mod tests {
     #[test]
     fn the_block_update_is_the_portable_one_on_every_path() {
         if !has_avx512() {
-            eprintln!("this CPU has no AVX-512 F and CD: nothing to compare");
+            eprintln!("this CPU has no AVX-512 F, CD and VL: nothing to compare");
             return;
         }
         // Scattered blocks (the vector code), blocks with runs and with a non-finite

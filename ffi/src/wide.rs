@@ -73,7 +73,7 @@ pub(crate) trait Job {
     /// The call with the cells' AVX-512 update ([`WideCell::push_block_avx512`]).
     ///
     /// # Safety
-    /// The CPU must have AVX-512 F and CD.
+    /// The CPU must have AVX-512 F, CD and VL.
     #[cfg(all(feature = "std", target_arch = "x86_64", not(miri)))]
     unsafe fn run_avx512(self) -> Self::Out;
 }
@@ -94,7 +94,7 @@ pub(crate) fn wide_as<J: Job>(isa: IngestIsa, job: J) -> J::Out {
         if isa == IngestIsa::Avx512 && here == IngestIsa::Avx512 {
             // SAFETY: the CPU has x86-64-v4's AVX-512 set, AVX2 and FMA (asked at run
             // time just above): `run_avx512`'s features, and `run_avx512`'s own
-            // requirement (AVX-512 F and CD).
+            // requirement (AVX-512 F, CD and VL).
             return unsafe { run_avx512(job) };
         }
         if isa != IngestIsa::Baseline && here != IngestIsa::Baseline {
@@ -129,7 +129,7 @@ unsafe fn run_avx2<J: Job>(job: J) -> J::Out {
 #[target_feature(enable = "avx,avx2,fma,avx512f,avx512cd,avx512bw,avx512dq,avx512vl")]
 #[inline(never)]
 unsafe fn run_avx512<J: Job>(job: J) -> J::Out {
-    // SAFETY: this function's features include AVX-512 F and CD.
+    // SAFETY: this function's features include AVX-512 F, CD and VL.
     unsafe { job.run_avx512() }
 }
 
@@ -149,7 +149,8 @@ mod avx512_push {
 
     impl Avx512Push {
         /// # Safety
-        /// The CPU must have AVX-512 F and CD: the value calls code compiled for them.
+        /// The CPU must have AVX-512 F, CD and VL: the value calls code compiled for
+        /// them.
         #[inline(always)]
         pub(crate) unsafe fn new() -> Self {
             Self(())
@@ -166,8 +167,8 @@ mod avx512_push {
             y_m: &[f32],
             z_m: &[f32],
         ) -> (u64, u64) {
-            // SAFETY: a value of this type exists only where the CPU has AVX-512 F
-            // and CD (`Avx512Push::new`'s contract).
+            // SAFETY: a value of this type exists only where the CPU has AVX-512 F,
+            // CD and VL (`Avx512Push::new`'s contract).
             unsafe { crate::avx512::push_block(cells, slots, x_m, y_m, z_m) }
         }
     }
