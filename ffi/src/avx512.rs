@@ -175,25 +175,15 @@ unsafe fn push_scattered(cells: &mut [Welford], slots: &[u32], z_m: &[f32]) -> (
             }
             accepted += u64::from(step.count_ones());
             full += u64::from(is_full.count_ones());
-            let mut rest = deferred;
-            while rest != 0 {
-                let j = rest.trailing_zeros() as usize;
-                rest &= rest - 1;
-                if let (Some(&slot), Some(&z)) = (slots.get(i + j), z_m.get(i + j)) {
-                    let (a, f) = push_one(cells, slot, z);
-                    accepted += a;
-                    full += f;
-                }
-            }
-            i += 16;
-        }
-        for (&slot, &z) in slots.iter().zip(z_m).take(n).skip(i) {
-            let (a, f) = push_one(cells, slot, z);
+            let (a, f) = push_lanes(cells, slots, z_m, i, u32::from(deferred));
             accepted += a;
             full += f;
+            i += 16;
         }
+        // The tail, one point at a time.
+        let (a, f) = push_lanes(cells, slots, z_m, i, (1_u32 << (n - i)) - 1);
+        (accepted + a, full + f)
     }
-    (accepted, full)
 }
 
 /// Cells (16 B each) above which a scattered block goes sixteen points at a time
@@ -286,25 +276,15 @@ unsafe fn push_scattered_8(cells: &mut [Welford], slots: &[u32], z_m: &[f32]) ->
             }
             accepted += u64::from(step.count_ones());
             full += u64::from(is_full.count_ones());
-            let mut rest = deferred;
-            while rest != 0 {
-                let j = rest.trailing_zeros() as usize;
-                rest &= rest - 1;
-                if let (Some(&slot), Some(&z)) = (slots.get(i + j), z_m.get(i + j)) {
-                    let (a, f) = push_one(cells, slot, z);
-                    accepted += a;
-                    full += f;
-                }
-            }
-            i += 8;
-        }
-        for (&slot, &z) in slots.iter().zip(z_m).take(n).skip(i) {
-            let (a, f) = push_one(cells, slot, z);
+            let (a, f) = push_lanes(cells, slots, z_m, i, u32::from(deferred));
             accepted += a;
             full += f;
+            i += 8;
         }
+        // The tail, one point at a time.
+        let (a, f) = push_lanes(cells, slots, z_m, i, (1_u32 << (n - i)) - 1);
+        (accepted + a, full + f)
     }
-    (accepted, full)
 }
 
 /// [`transpose`] in 256-bit registers.
@@ -323,6 +303,30 @@ fn transpose_8(r: [__m256; 4]) -> [__m256; 4] {
         ps(_mm256_unpacklo_pd(pd(t1), pd(t3))),
         ps(_mm256_unpackhi_pd(pd(t1), pd(t3))),
     ]
+}
+
+/// Points `start + j` for each bit `j` of `lanes` (in order), one by one by the
+/// scalar step: the deferred lanes of a vector, or the tail after the last one.
+#[inline(always)]
+fn push_lanes(
+    cells: &mut [Welford],
+    slots: &[u32],
+    z_m: &[f32],
+    start: usize,
+    lanes: u32,
+) -> (u64, u64) {
+    let (mut accepted, mut full) = (0, 0);
+    let mut rest = lanes;
+    while rest != 0 {
+        let j = rest.trailing_zeros() as usize;
+        rest &= rest - 1;
+        if let (Some(&slot), Some(&z)) = (slots.get(start + j), z_m.get(start + j)) {
+            let (a, f) = push_one(cells, slot, z);
+            accepted += a;
+            full += f;
+        }
+    }
+    (accepted, full)
 }
 
 /// One point by the scalar step: `(1, 0)` accepted, `(0, 1)` full, `(0, 0)` no cell.
