@@ -362,30 +362,12 @@ fn transpose(r: [__m512; 4]) -> [__m512; 4] {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    /// xorshift64.
-    struct Rng(u64);
-    impl Rng {
-        fn next(&mut self) -> u64 {
-            self.0 ^= self.0 << 13;
-            self.0 ^= self.0 >> 7;
-            self.0 ^= self.0 << 17;
-            self.0
-        }
-    }
+    use crate::wide::tests::{bits, Rng};
 
     fn has_avx512() -> bool {
         std::is_x86_feature_detected!("avx512f")
             && std::is_x86_feature_detected!("avx512cd")
             && std::is_x86_feature_detected!("avx512vl")
-    }
-
-    fn bits(cells: &[Welford]) -> Vec<(u32, u32, u32, u32)> {
-        let bits = |c: &Welford| {
-            let (n, s, m, m2) = c.parts();
-            (n, s.to_bits(), m.to_bits(), m2.to_bits())
-        };
-        cells.iter().map(bits).collect()
     }
 
     /// The scalar definition: each point pushed in order.

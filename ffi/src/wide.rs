@@ -402,21 +402,21 @@ pub(crate) fn ingest_strided<S: CellStorage<Cell: 'static>>(
 }
 
 #[cfg(all(test, feature = "std"))]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use ri_core::glam::Vec3A;
     use ri_core::{Config, GridView, Pose, Welford};
 
-    /// xorshift64: the tests' own points, reproducible.
-    struct Rng(u64);
+    /// xorshift64: the tests' own points, reproducible (avx512.rs's tests too).
+    pub(crate) struct Rng(pub(crate) u64);
     impl Rng {
-        fn next(&mut self) -> u64 {
+        pub(crate) fn next(&mut self) -> u64 {
             self.0 ^= self.0 << 13;
             self.0 ^= self.0 >> 7;
             self.0 ^= self.0 << 17;
             self.0
         }
-        fn unit(&mut self) -> f32 {
+        pub(crate) fn unit(&mut self) -> f32 {
             (self.next() >> 40) as f32 / (1u64 << 24) as f32
         }
     }
@@ -470,7 +470,8 @@ mod tests {
         out
     }
 
-    fn bits(cells: &[Welford]) -> Vec<(u32, u32, u32, u32)> {
+    /// Every field of every cell, as bits.
+    pub(crate) fn bits(cells: &[Welford]) -> Vec<(u32, u32, u32, u32)> {
         cells
             .iter()
             .map(|c| {
