@@ -1,8 +1,8 @@
 //! The Welford cell update in AVX-512, sixteen or eight points at a time (hosted
 //! x86-64).
 //!
-//! ri-core's portable update of a block of scattered points (one per cell, no two
-//! neighbours in one cell) is a scalar loop: per point a bounds check, a full-count
+//! ri-core's portable update of a block of scattered points (finite elevations,
+//! fewer than 8 neighbours in one cell) is a scalar loop: per point a bounds check, a full-count
 //! check, the first-sample shift and Welford's step, about 25 instructions. Here a
 //! vector of sixteen points (eight for a grid that fits in the cache: see
 //! [`WIDE_ABOVE_CELLS`]) does the same work:
