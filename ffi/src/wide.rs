@@ -81,7 +81,8 @@ pub(crate) trait Job {
 /// Runs `job` in the widest code this CPU supports; see the module's documentation.
 #[inline(always)]
 pub(crate) fn wide<J: Job>(job: J) -> J::Out {
-    wide_as(ingest_isa(), job)
+    // The widest there is: `wide_as` asks the CPU once and runs the widest it has.
+    wide_as(IngestIsa::Avx512, job)
 }
 
 /// [`wide`] with the choice made by the caller; an ISA the CPU does not have runs
