@@ -386,15 +386,21 @@ impl<S: CellStorage> Grid<S> {
             stats.non_finite += non_finite;
             stats.accepted += accepted;
             stats.cell_full += full;
-            // Everything else had no cell (outside, beyond the elevation limit).
-            stats.out_of_grid += (n as u64)
-                .saturating_sub(non_finite)
-                .saturating_sub(accepted)
-                .saturating_sub(full);
             if n < INGEST_BLOCK {
                 break;
             }
         }
+        let (accepted, full) = push_block.finish(self.cells.cells_mut());
+        stats.accepted += accepted;
+        stats.cell_full += full;
+        // Everything else had no cell (outside, beyond the elevation limit). From
+        // the sums: a block's counts may come with a later block (see
+        // `PushBlock::finish`).
+        stats.out_of_grid = stats
+            .points_in
+            .saturating_sub(stats.non_finite)
+            .saturating_sub(stats.accepted)
+            .saturating_sub(stats.cell_full);
         stats
     }
 
@@ -812,6 +818,17 @@ pub trait PushBlock<A> {
         y_m: &[f32],
         z_m: &[f32],
     ) -> (u64, u64);
+
+    /// Called once, after the last block: an update that holds points back (the
+    /// `ri` crate's, which pushes each block one block late, so that the cells of the
+    /// next are fetched meanwhile) pushes them here, in order, and returns their
+    /// `(accepted, cell_full)`. A block's counts may so arrive with a later call; the
+    /// ingest uses only their sums. The default holds nothing back.
+    #[inline(always)]
+    fn finish(&self, cells: &mut [A]) -> (u64, u64) {
+        let _ = cells;
+        (0, 0)
+    }
 }
 
 /// The cell's own block update, [`Accumulator::push_block`]: what every ingest form
