@@ -62,6 +62,8 @@ use ri_core::{
 
 mod advice;
 #[cfg(all(feature = "std", target_arch = "x86_64", not(miri)))]
+mod ahead;
+#[cfg(all(feature = "std", target_arch = "x86_64", not(miri)))]
 mod avx512;
 mod handle;
 #[cfg(feature = "std")]

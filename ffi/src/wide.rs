@@ -19,6 +19,8 @@
 //! speed differs.
 
 use ri_core::grid::INGEST_BLOCK;
+#[cfg(all(feature = "std", target_arch = "x86_64", not(miri)))]
+use ri_core::CellsOwn;
 use ri_core::{CellStorage, Grid, IngestError, IngestStats, PushBlock, Welford};
 
 use crate::StridedPoints;
@@ -70,7 +72,12 @@ pub(crate) trait Job {
     type Out;
     /// The call.
     fn run(self) -> Self::Out;
-    /// The call with the cells' AVX-512 update ([`WideCell::push_block_avx512`]).
+    /// The call as [`run_avx2`] makes it: the cells' own update, one block late on
+    /// grids larger than the cache ([`Ahead`]).
+    #[cfg(all(feature = "std", target_arch = "x86_64", not(miri)))]
+    fn run_ahead(self) -> Self::Out;
+    /// The call with the cells' AVX-512 update ([`WideCell::push_block_avx512`]),
+    /// one block late on grids larger than the cache ([`Ahead`]).
     ///
     /// # Safety
     /// The CPU must have AVX-512 F, CD and VL.
@@ -117,7 +124,7 @@ pub(crate) fn wide_as<J: Job>(isa: IngestIsa, job: J) -> J::Out {
 #[target_feature(enable = "avx,avx2,fma")]
 #[inline(never)]
 unsafe fn run_avx2<J: Job>(job: J) -> J::Out {
-    job.run()
+    job.run_ahead()
 }
 
 /// `job.run_avx512()`, compiled for x86-64-v4 (AVX-512 F, CD, BW, DQ, VL with AVX2
@@ -134,6 +141,8 @@ unsafe fn run_avx512<J: Job>(job: J) -> J::Out {
     unsafe { job.run_avx512() }
 }
 
+#[cfg(all(feature = "std", target_arch = "x86_64", not(miri)))]
+use crate::ahead::Ahead;
 #[cfg(all(feature = "std", target_arch = "x86_64", not(miri)))]
 use avx512_push::Avx512Push;
 
@@ -189,10 +198,15 @@ impl<S: CellStorage<Cell: 'static>> Job for Xyz<'_, S> {
     }
     #[cfg(all(feature = "std", target_arch = "x86_64", not(miri)))]
     #[inline(always)]
+    fn run_ahead(self) -> Self::Out {
+        self.grid.ingest_xyz_with(self.xyz_m, &Ahead::new(CellsOwn))
+    }
+    #[cfg(all(feature = "std", target_arch = "x86_64", not(miri)))]
+    #[inline(always)]
     unsafe fn run_avx512(self) -> Self::Out {
         // SAFETY: the caller's promise, passed on.
-        self.grid
-            .ingest_xyz_with(self.xyz_m, unsafe { Avx512Push::new() })
+        let push = Ahead::new(unsafe { Avx512Push::new() });
+        self.grid.ingest_xyz_with(self.xyz_m, &push)
     }
 }
 
@@ -234,11 +248,17 @@ impl<S: CellStorage<Cell: 'static>> Job for Planar<'_, S> {
     }
     #[cfg(all(feature = "std", target_arch = "x86_64", not(miri)))]
     #[inline(always)]
+    fn run_ahead(self) -> Self::Out {
+        let [x, y, z] = self.xyz_m;
+        self.grid.ingest_planar_with(x, y, z, &Ahead::new(CellsOwn))
+    }
+    #[cfg(all(feature = "std", target_arch = "x86_64", not(miri)))]
+    #[inline(always)]
     unsafe fn run_avx512(self) -> Self::Out {
         let [x, y, z] = self.xyz_m;
         // SAFETY: the caller's promise, passed on.
-        self.grid
-            .ingest_planar_with(x, y, z, unsafe { Avx512Push::new() })
+        let push = Ahead::new(unsafe { Avx512Push::new() });
+        self.grid.ingest_planar_with(x, y, z, &push)
     }
 }
 
@@ -270,10 +290,16 @@ impl<S: CellStorage<Cell: 'static>, I: IntoIterator<Item = [f32; 3]>> Job for Po
     }
     #[cfg(all(feature = "std", target_arch = "x86_64", not(miri)))]
     #[inline(always)]
+    fn run_ahead(self) -> IngestStats {
+        self.grid
+            .ingest_points_with(self.points, &Ahead::new(CellsOwn))
+    }
+    #[cfg(all(feature = "std", target_arch = "x86_64", not(miri)))]
+    #[inline(always)]
     unsafe fn run_avx512(self) -> IngestStats {
         // SAFETY: the caller's promise, passed on.
-        self.grid
-            .ingest_points_with(self.points, unsafe { Avx512Push::new() })
+        let push = Ahead::new(unsafe { Avx512Push::new() });
+        self.grid.ingest_points_with(self.points, &push)
     }
 }
 
@@ -310,7 +336,8 @@ impl Blocks<'_> {
             accepted += a;
             full += f;
         }
-        (accepted, full)
+        let (a, f) = push.finish(self.cells);
+        (accepted + a, full + f)
     }
 }
 
@@ -322,9 +349,14 @@ impl Job for Blocks<'_> {
     }
     #[cfg(all(feature = "std", target_arch = "x86_64", not(miri)))]
     #[inline(always)]
+    fn run_ahead(self) -> Self::Out {
+        self.run_with(&Ahead::new(CellsOwn))
+    }
+    #[cfg(all(feature = "std", target_arch = "x86_64", not(miri)))]
+    #[inline(always)]
     unsafe fn run_avx512(self) -> Self::Out {
         // SAFETY: the caller's promise, passed on.
-        self.run_with(unsafe { Avx512Push::new() })
+        self.run_with(&Ahead::new(unsafe { Avx512Push::new() }))
     }
 }
 
@@ -380,9 +412,15 @@ impl<S: CellStorage<Cell: 'static>> Job for Strided<'_, S> {
     }
     #[cfg(all(feature = "std", target_arch = "x86_64", not(miri)))]
     #[inline(always)]
+    fn run_ahead(self) -> IngestStats {
+        self.run_with(&Ahead::new(CellsOwn))
+    }
+    #[cfg(all(feature = "std", target_arch = "x86_64", not(miri)))]
+    #[inline(always)]
     unsafe fn run_avx512(self) -> IngestStats {
         // SAFETY: the caller's promise, passed on.
-        self.run_with(unsafe { Avx512Push::new() })
+        let push = Ahead::new(unsafe { Avx512Push::new() });
+        self.run_with(&push)
     }
 }
 
@@ -833,8 +871,14 @@ pub(crate) mod tests {
         // ri::push_blocks against ri-core's block update, block by block: the same
         // cells bit for bit and the same counts, with codes, repeats (a few: the
         // scattered code; many: runs) and a non-finite elevation.
+        // 300 cells, and 70 000 (past `AHEAD_MIN_CELLS`: the update one block late).
+        for cells_n in [300, 70_000] {
+            update_alone_is_the_portable_block_update(cells_n);
+        }
+    }
+
+    fn update_alone_is_the_portable_block_update(cells_n: usize) {
         let mut rng = Rng(0x00D1_5EA5);
-        let cells_n = 300;
         let n = if cfg!(miri) { 300 } else { 20_000 };
         let mut slots: Vec<u32> = (0..n)
             .map(|_| (rng.next() % (cells_n as u64 + 30)) as u32)
@@ -854,6 +898,71 @@ pub(crate) mod tests {
         assert_eq!(push_blocks(&mut got, &slots, &z), counts);
         assert!(counts.0 > (n as u64) * 8 / 10, "{counts:?}");
         assert!(bits(&got) == bits(&want));
+    }
+
+    #[test]
+    #[cfg_attr(miri, ignore = "tens of thousands of points; make rust-test runs it")]
+    fn a_grid_past_the_cache_counts_full_cells_and_every_call_as_the_portable_path() {
+        // 300 × 250 cells: the wide paths push each block one block late (`Ahead`),
+        // the last by the core's `finish`. Calls of every length around the block
+        // size, one after another into the same grid, and a fifth of the cells one
+        // push short of full, so that the counts of a late block (accepted and
+        // full) must come back with the call that pushed it.
+        let (cols, rows) = (300_u32, 250_u32);
+        let config = Config {
+            cell_size_m: 0.07,
+            ..Config::PAPER
+        };
+        let origin = [-1.0, -3.0];
+        let pose = Pose::from_translation_rpy([0.3, -0.2, 0.1], 0.01, 0.02, 0.4).unwrap();
+        let mut rng = Rng(0xF011_CE11);
+        let geometry = ri_core::GridGeometry::new(cols, rows, 0.07, origin).unwrap();
+        let inverse = pose.affine().inverse();
+        let lengths = [0_usize, 1, 127, 128, 129, 256, 5_000, 0, 300, 40_000];
+        let calls: Vec<Vec<f32>> = lengths
+            .iter()
+            .enumerate()
+            .map(|(k, &n)| {
+                map_points(&mut rng, n, &geometry, k % 2 == 1)
+                    .into_iter()
+                    .flat_map(|[x, y, z]| inverse.transform_point3a(Vec3A::new(x, y, z)).to_array())
+                    .collect()
+            })
+            .collect();
+        let near_full = Welford::from_parts(u32::MAX - 1, 0.3, 0.0, 0.0).unwrap();
+        let mut results = Vec::new();
+        for isa in [IngestIsa::Baseline, IngestIsa::Avx2, IngestIsa::Avx512] {
+            let mut cells = vec![Welford::EMPTY; (cols * rows) as usize];
+            let mut grid =
+                GridView::with_storage(&mut cells[..], cols, rows, config, origin).unwrap();
+            grid.set_pose(pose);
+            for row in 0..rows {
+                for col in (row % 5..cols).step_by(5) {
+                    *grid.accumulator_mut(col, row).unwrap() = near_full;
+                }
+            }
+            let stats: Vec<IngestStats> = calls
+                .iter()
+                .map(|xyz| ingest_xyz_as(isa, &mut grid, xyz).unwrap())
+                .collect();
+            results.push((stats, bits(&cells)));
+        }
+        let total = results[0]
+            .0
+            .iter()
+            .fold(IngestStats::default(), |mut a, &b| {
+                a += b;
+                a
+            });
+        assert!(
+            total.accepted > 10_000 && total.cell_full > 100,
+            "{total:?}"
+        );
+        assert!(total.non_finite > 0 && total.out_of_grid > 0, "{total:?}");
+        for (stats, cells) in &results[1..] {
+            assert_eq!(stats, &results[0].0);
+            assert!(cells == &results[0].1);
+        }
     }
 
     #[test]

@@ -171,13 +171,27 @@ fn c_abi_ingest_and_read_outs_allocate_nothing() {
         let size = ri_grid_storage_size(10, 10);
         let mut storage = vec![0_u128; size / 16 + 1];
         let mut storage2 = vec![0_u128; size / 16 + 1];
+        // A grid past the cache (75 000 cells), whose update runs one block late
+        // (the held block is on the stack).
+        let big_size = ri_grid_storage_size(300, 250);
+        let mut storage3 = vec![0_u128; big_size / 16 + 1];
         let config = ri_config_default();
         let (mut ri_out, mut counts, mut kinds) =
             (vec![0.0_f32; 100], vec![0_u32; 100], vec![0_u8; 100]);
         let mut top = [ri_rough_cell::default(); 4];
         let (calls, bytes, accepted) = allocations(|| {
-            let (mut g, mut g2) = (ptr::null_mut(), ptr::null_mut());
+            let (mut g, mut g2, mut g3) = (ptr::null_mut(), ptr::null_mut(), ptr::null_mut());
             let ok = |s: ri_status| assert_eq!(s, ri_status::Ok);
+            ok(ri_grid_init(
+                storage3.as_mut_ptr().cast(),
+                big_size,
+                300,
+                250,
+                &config,
+                0.0,
+                -1.0,
+                &mut g3,
+            ));
             ok(ri_grid_init(
                 storage.as_mut_ptr().cast(),
                 size,
@@ -210,6 +224,9 @@ fn c_abi_ingest_and_read_outs_allocate_nothing() {
             ok(ri_grid_ingest(g, p, p.add(1), p.add(2), n, 12, &mut stats));
             let accepted = stats.accepted;
             ok(ri_grid_ingest(g2, p, p.add(1), p.add(2), n, 12, &mut stats));
+            let mut big = ri_ingest_stats::default();
+            ok(ri_grid_ingest(g3, p, p.add(1), p.add(2), n, 12, &mut big));
+            assert!(big.accepted >= accepted && big.accepted > 0);
             let mut needed = 0;
             ok(ri_grid_copy_ri(g, ri_out.as_mut_ptr(), 100, &mut needed));
             ok(ri_grid_copy_mean_m(
