@@ -361,6 +361,9 @@ impl Tracked {
     /// [`Tracked::end_frame`] with a validated `forgetting`: live points join the past
     /// ones, and all lose weight. With `factor` = 1 nothing moves (bit identity).
     fn advance(&mut self, forgetting: &Forgetting) -> bool {
+        // Whether it holds points as the frame ends: a cell whose weight runs out in
+        // the frame its age passes the limit held them, and expires.
+        let had_points = self.live.count() > 0 || self.past_weight > 0.0;
         if forgetting.forgets() {
             // Every point, the frame's own included, keeps `factor` of its weight:
             // during the next frame its new points weigh 1, these `factor`.
@@ -399,7 +402,6 @@ impl Tracked {
         };
         if self.age_frames != NEVER && self.age_frames > forgetting.max_age_frames {
             // Stale: unknown ground, but how long unseen is still worth reporting.
-            let had_points = self.live.count() > 0 || self.past_weight > 0.0;
             let age = self.age_frames;
             *self = Self::EMPTY;
             self.age_frames = age;
@@ -559,7 +561,9 @@ fn push_chunk(
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 #[repr(C)]
 pub struct FrameEnd {
-    /// Cells that held points and were emptied for being older than `max_age_frames`.
+    /// Cells that held points as the frame ended and were emptied for being older
+    /// than `max_age_frames` (also when the frame's forgetting took their last
+    /// weight).
     pub expired: u32,
 }
 

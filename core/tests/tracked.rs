@@ -325,6 +325,35 @@ fn stale_cells_read_as_unknown_after_max_age() {
 }
 
 #[test]
+fn a_cell_whose_weight_runs_out_in_the_frame_it_expires_counts_as_expired() {
+    // 40 points at factor 0.01 weigh 0.4 after their frame and 0.004 after the
+    // next: above the least weight kept (1e-3) both times, so the cell still holds
+    // points when the third frame ends. Then its weight drops below that least
+    // weight in the same frame as its age passes `max_age_frames` (1): it held
+    // points when the frame ended and was emptied for its age, so it expired (a
+    // fuzzer found the count leaving out such a cell).
+    let forgetting = Forgetting {
+        factor: 0.01,
+        max_age_frames: 1,
+    };
+    let mut grid: RiGrid<2, 1, Tracked> = RiGrid::new(Config::PAPER, [0.0, 0.0]).unwrap();
+    let seen: Vec<f32> = (0..40)
+        .flat_map(|i| [0.1, 0.1, 0.01 * (i % 3) as f32])
+        .collect();
+    grid.ingest_xyz(&seen).unwrap();
+    assert_eq!(grid.end_frame(&forgetting).unwrap().expired, 0);
+    assert_eq!(grid.end_frame(&forgetting).unwrap().expired, 0);
+    let held = grid.accumulator(0, 0).unwrap().effective_count();
+    assert!(held > 0.0 && held < 0.01, "{held}");
+    assert_eq!(grid.age_frames(0, 0), Some(1));
+    assert_eq!(grid.end_frame(&forgetting).unwrap().expired, 1);
+    assert_eq!(grid.age_frames(0, 0), Some(2));
+    assert_eq!(grid.cell(0, 0), Some(CellState::Empty));
+    // Empty now: not again.
+    assert_eq!(grid.end_frame(&forgetting).unwrap().expired, 0);
+}
+
+#[test]
 fn forgetting_without_new_points_makes_a_cell_unknown() {
     let forgetting = Forgetting {
         factor: 0.5,
