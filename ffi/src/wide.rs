@@ -8,9 +8,11 @@
 //! [`run_avx2`] (AVX2: eight `f32` lanes, three-operand instructions, 32-bit
 //! multiplies) and [`run_avx512`] (x86-64-v4: sixteen lanes and mask registers, with
 //! the roughness cell's update of scattered blocks in AVX-512 code of its own,
-//! `avx512.rs`, through the core's `ingest_*_with` hook), chosen once per call by the
-//! CPU's own answer (`is_x86_feature_detected!`, which caches it), so one binary
-//! serves every x86-64 machine and falls back to the portable code elsewhere.
+//! `avx512.rs`, through the core's `ingest_*_with` hook), both pushing each block
+//! one block late on grids past the cache, the next block's cells prefetched
+//! meanwhile (`ahead.rs`). The CPU's own answer (`is_x86_feature_detected!`, which
+//! caches it) picks one per call, so one binary serves every x86-64 machine and
+//! falls back to the portable code elsewhere.
 //!
 //! Same results, bit for bit: the transform keeps glam's order of operations, and
 //! Rust never lets LLVM contract a multiply and an add into a fused one, so enabling
