@@ -970,20 +970,34 @@ pub(crate) mod tests {
     #[test]
     #[cfg_attr(miri, ignore = "tens of thousands of points; make rust-test runs it")]
     fn a_rolling_map_cell_on_the_wide_path_is_the_portable_one_bit_for_bit() {
-        // ri_tracked_grid_ingest takes the wide path too, with the rolling map's cell.
-        use ri_core::Tracked;
+        // ri_tracked_grid_ingest takes the wide path too, with the rolling map's cell:
+        // a grid in cache, and one past it (300 × 250, pushed one block late, which
+        // must leave the cells' ages as the portable path does), with a frame end
+        // between the two ingests.
+        for (cols, rows) in [(40_u32, 30_u32), (300, 250)] {
+            rolling_map_cell_is_the_portable_one(cols, rows);
+        }
+    }
+
+    fn rolling_map_cell_is_the_portable_one(cols: u32, rows: u32) {
+        use ri_core::{Forgetting, Tracked};
         let pose = Pose::from_translation_rpy([0.3, -0.2, 0.4], 0.02, 0.3, 0.7).unwrap();
         let mut rng = Rng(0xC0FFEE);
         let config = Config::PAPER;
-        let (mut a, mut b) = (vec![Tracked::EMPTY; 40 * 30], vec![Tracked::EMPTY; 40 * 30]);
+        let cells_n = (cols * rows) as usize;
+        let (mut a, mut b) = (vec![Tracked::EMPTY; cells_n], vec![Tracked::EMPTY; cells_n]);
         let mut c = a.clone();
-        let mut ga = GridView::with_storage(&mut a[..], 40, 30, config, [-1.0, -3.0]).unwrap();
-        let mut gb = GridView::with_storage(&mut b[..], 40, 30, config, [-1.0, -3.0]).unwrap();
-        let mut gc = GridView::with_storage(&mut c[..], 40, 30, config, [-1.0, -3.0]).unwrap();
+        let mut ga = GridView::with_storage(&mut a[..], cols, rows, config, [-1.0, -3.0]).unwrap();
+        let mut gb = GridView::with_storage(&mut b[..], cols, rows, config, [-1.0, -3.0]).unwrap();
+        let mut gc = GridView::with_storage(&mut c[..], cols, rows, config, [-1.0, -3.0]).unwrap();
         for g in [&mut ga, &mut gb, &mut gc] {
             g.set_pose(pose);
         }
         let inverse = pose.affine().inverse();
+        let forgetting = Forgetting {
+            factor: 0.9,
+            max_age_frames: 3,
+        };
         for runs in [false, true] {
             let xyz: Vec<f32> = map_points(&mut rng, 20_000, ga.geometry(), runs)
                 .into_iter()
@@ -995,13 +1009,18 @@ pub(crate) mod tests {
             assert_eq!(sa, sb);
             assert_eq!(sa, sc);
             assert!(sa.accepted > 5_000, "{sa:?}");
+            if !runs {
+                let ends = [&mut ga, &mut gb, &mut gc].map(|g| g.end_frame(&forgetting));
+                assert!(ends[0] == ends[1] && ends[0] == ends[2]);
+            }
         }
         let live = |c: &Tracked| {
             let (n, s, m, m2) = c.parts().live;
             (n, s.to_bits(), m.to_bits(), m2.to_bits())
         };
         assert!(a.iter().map(live).eq(b.iter().map(live)));
-        assert!(a.iter().filter(|c| c.parts().live.0 > 1).count() > 500);
+        assert!(a.iter().filter(|c| c.parts().live.0 > 1).count() > 500.min(cells_n / 10));
+        assert!(a.iter().filter(|c| c.age_frames() == Some(0)).count() > 1000);
         assert!(a == b && a == c);
     }
 }
