@@ -20,9 +20,10 @@ use core::cell::RefCell;
 use ri_core::grid::INGEST_BLOCK;
 use ri_core::PushBlock;
 
-/// Grids of at least this many cells take the late push: 1 MiB of 16-byte cells,
-/// half a core's L2 on the machines measured. Below it the cells stay in cache and
-/// holding a block back would only cost its copy.
+/// Grids of at least this many cells take the late push (the `ri` crate's wide
+/// paths choose per call): 1 MiB of 16-byte cells, half a core's L2 on the machines
+/// measured. Below it the cells stay in cache and holding a block back would only
+/// cost its copy.
 pub(crate) const AHEAD_MIN_CELLS: usize = 1 << 16;
 
 /// A block held back: its first `n` points.
@@ -54,7 +55,8 @@ impl Held {
         }
     }
 
-    /// Holds a block of at most [`INGEST_BLOCK`] points (the caller checks).
+    /// Holds a block of at most [`INGEST_BLOCK`] points, all four slices of one
+    /// length; otherwise holds nothing (`n` is 0 after).
     #[inline(always)]
     fn hold(&mut self, slots: &[u32], x_m: &[f32], y_m: &[f32], z_m: &[f32]) {
         let n = slots.len();
@@ -76,8 +78,8 @@ impl Held {
     }
 }
 
-/// `inner`, one block late on grids of [`AHEAD_MIN_CELLS`] cells or more (see the
-/// module's documentation); the ingest takes it by reference (`&Ahead<P>`).
+/// `inner`, one block late (see the module's documentation); the ingest takes it by
+/// reference (`&Ahead<P>`).
 pub(crate) struct Ahead<P> {
     inner: P,
     held: RefCell<Held>,
@@ -129,19 +131,15 @@ impl<A, P: PushBlock<A>> PushBlock<A> for &Ahead<P> {
         let Ok(mut held) = self.held.try_borrow_mut() else {
             return self.inner.push_block(cells, slots, x_m, y_m, z_m);
         };
-        let late = cells.len() >= AHEAD_MIN_CELLS && slots.len() <= INGEST_BLOCK;
-        if late {
-            prefetch(cells, slots);
-        }
+        prefetch(cells, slots);
         // What is held goes first: the cells see their points in input order.
         let (a, f) = held.push(&self.inner, cells);
-        if late {
-            held.hold(slots, x_m, y_m, z_m);
-            if held.n == slots.len() {
-                return (a, f);
-            }
-            // Not held (unequal lengths, which the core never passes): at once.
+        held.hold(slots, x_m, y_m, z_m);
+        if held.n == slots.len() {
+            return (a, f);
         }
+        // Not held (more than a block, or unequal lengths, which the core never
+        // passes): at once.
         let (b, g) = self.inner.push_block(cells, slots, x_m, y_m, z_m);
         (a + b, f + g)
     }

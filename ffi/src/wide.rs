@@ -144,7 +144,25 @@ unsafe fn run_avx512<J: Job>(job: J) -> J::Out {
 }
 
 #[cfg(all(feature = "std", target_arch = "x86_64", not(miri)))]
-use crate::ahead::Ahead;
+use crate::ahead::{Ahead, AHEAD_MIN_CELLS};
+
+/// `$run`, an expression that ingests with the cell update `$push` (a variable it
+/// names), on a grid of `$cells` cells: with `$push` one block late ([`Ahead`]) where
+/// the grid is past the cache, as it is elsewhere. Chosen once per call, each branch
+/// its own copy of the ingest loop, so that a grid in cache runs exactly the plain
+/// update's code (choosing per block instead cost the small grid about 9 %).
+#[cfg(all(feature = "std", target_arch = "x86_64", not(miri)))]
+macro_rules! now_or_late {
+    ($cells:expr, $push:ident => $run:expr) => {{
+        if $cells >= AHEAD_MIN_CELLS {
+            let late = Ahead::new($push);
+            let $push = &late;
+            $run
+        } else {
+            $run
+        }
+    }};
+}
 #[cfg(all(feature = "std", target_arch = "x86_64", not(miri)))]
 use avx512_push::Avx512Push;
 
@@ -201,14 +219,17 @@ impl<S: CellStorage<Cell: 'static>> Job for Xyz<'_, S> {
     #[cfg(all(feature = "std", target_arch = "x86_64", not(miri)))]
     #[inline(always)]
     fn run_ahead(self) -> Self::Out {
-        self.grid.ingest_xyz_with(self.xyz_m, &Ahead::new(CellsOwn))
+        let push = CellsOwn;
+        now_or_late!(self.grid.geometry().cell_count(), push =>
+            self.grid.ingest_xyz_with(self.xyz_m, push))
     }
     #[cfg(all(feature = "std", target_arch = "x86_64", not(miri)))]
     #[inline(always)]
     unsafe fn run_avx512(self) -> Self::Out {
         // SAFETY: the caller's promise, passed on.
-        let push = Ahead::new(unsafe { Avx512Push::new() });
-        self.grid.ingest_xyz_with(self.xyz_m, &push)
+        let push = unsafe { Avx512Push::new() };
+        now_or_late!(self.grid.geometry().cell_count(), push =>
+            self.grid.ingest_xyz_with(self.xyz_m, push))
     }
 }
 
@@ -252,15 +273,18 @@ impl<S: CellStorage<Cell: 'static>> Job for Planar<'_, S> {
     #[inline(always)]
     fn run_ahead(self) -> Self::Out {
         let [x, y, z] = self.xyz_m;
-        self.grid.ingest_planar_with(x, y, z, &Ahead::new(CellsOwn))
+        let push = CellsOwn;
+        now_or_late!(self.grid.geometry().cell_count(), push =>
+            self.grid.ingest_planar_with(x, y, z, push))
     }
     #[cfg(all(feature = "std", target_arch = "x86_64", not(miri)))]
     #[inline(always)]
     unsafe fn run_avx512(self) -> Self::Out {
         let [x, y, z] = self.xyz_m;
         // SAFETY: the caller's promise, passed on.
-        let push = Ahead::new(unsafe { Avx512Push::new() });
-        self.grid.ingest_planar_with(x, y, z, &push)
+        let push = unsafe { Avx512Push::new() };
+        now_or_late!(self.grid.geometry().cell_count(), push =>
+            self.grid.ingest_planar_with(x, y, z, push))
     }
 }
 
@@ -293,15 +317,17 @@ impl<S: CellStorage<Cell: 'static>, I: IntoIterator<Item = [f32; 3]>> Job for Po
     #[cfg(all(feature = "std", target_arch = "x86_64", not(miri)))]
     #[inline(always)]
     fn run_ahead(self) -> IngestStats {
-        self.grid
-            .ingest_points_with(self.points, &Ahead::new(CellsOwn))
+        let push = CellsOwn;
+        now_or_late!(self.grid.geometry().cell_count(), push =>
+            self.grid.ingest_points_with(self.points, push))
     }
     #[cfg(all(feature = "std", target_arch = "x86_64", not(miri)))]
     #[inline(always)]
     unsafe fn run_avx512(self) -> IngestStats {
         // SAFETY: the caller's promise, passed on.
-        let push = Ahead::new(unsafe { Avx512Push::new() });
-        self.grid.ingest_points_with(self.points, &push)
+        let push = unsafe { Avx512Push::new() };
+        now_or_late!(self.grid.geometry().cell_count(), push =>
+            self.grid.ingest_points_with(self.points, push))
     }
 }
 
@@ -352,13 +378,15 @@ impl Job for Blocks<'_> {
     #[cfg(all(feature = "std", target_arch = "x86_64", not(miri)))]
     #[inline(always)]
     fn run_ahead(self) -> Self::Out {
-        self.run_with(&Ahead::new(CellsOwn))
+        let push = CellsOwn;
+        now_or_late!(self.cells.len(), push => self.run_with(push))
     }
     #[cfg(all(feature = "std", target_arch = "x86_64", not(miri)))]
     #[inline(always)]
     unsafe fn run_avx512(self) -> Self::Out {
         // SAFETY: the caller's promise, passed on.
-        self.run_with(&Ahead::new(unsafe { Avx512Push::new() }))
+        let push = unsafe { Avx512Push::new() };
+        now_or_late!(self.cells.len(), push => self.run_with(push))
     }
 }
 
@@ -415,14 +443,15 @@ impl<S: CellStorage<Cell: 'static>> Job for Strided<'_, S> {
     #[cfg(all(feature = "std", target_arch = "x86_64", not(miri)))]
     #[inline(always)]
     fn run_ahead(self) -> IngestStats {
-        self.run_with(&Ahead::new(CellsOwn))
+        let push = CellsOwn;
+        now_or_late!(self.grid.geometry().cell_count(), push => self.run_with(push))
     }
     #[cfg(all(feature = "std", target_arch = "x86_64", not(miri)))]
     #[inline(always)]
     unsafe fn run_avx512(self) -> IngestStats {
         // SAFETY: the caller's promise, passed on.
-        let push = Ahead::new(unsafe { Avx512Push::new() });
-        self.run_with(&push)
+        let push = unsafe { Avx512Push::new() };
+        now_or_late!(self.grid.geometry().cell_count(), push => self.run_with(push))
     }
 }
 
