@@ -11,7 +11,7 @@ use std::fs;
 use std::hint::black_box;
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 use ri_core::{
     AdviceConfig, Config, Extrinsics, Forgetting, GridView, Pose, RangeNoise, Statistic, Tracked,
@@ -57,6 +57,23 @@ fn best_of(reps: usize, mut f: impl FnMut()) -> Timing {
         best.wall_s = best.wall_s.min(t.elapsed().as_secs_f64());
     }
     best
+}
+
+/// How long [`best_of_warm`] runs its job untimed first.
+const WARM_UP: Duration = Duration::from_millis(500);
+
+/// [`best_of`] after running `f` untimed for [`WARM_UP`] at least: for the all-core
+/// rows. On the VM measured here (session 8), a core left idle came back slowly: the
+/// first 10 ms two-thread runs after single-threaded work gained 1.0–1.1×, the same
+/// runs half a second later 1.8–2.1×, and two processes ingesting at once each kept
+/// their single-threaded speed. A long job (a survey map) keeps its cores busy; a
+/// short burst after idle time measures the host waking the second vCPU, not ri.
+fn best_of_warm(reps: usize, mut f: impl FnMut()) -> Timing {
+    let start = Instant::now();
+    while start.elapsed() < WARM_UP {
+        f();
+    }
+    best_of(reps, f)
 }
 
 /// The ceiling: a plain streaming read of the same buffer that the compiler
@@ -241,7 +258,7 @@ fn grid_case(dir: &Path, case: &GridCase, n: usize, reps: usize) -> Result<Value
     });
     // All cores: per-thread grids, merged (ri-ffi's hosted layer over ri-core).
     let threads = ri::threads_for(n, 0);
-    let t_par = best_of(reps, || {
+    let t_par = best_of_warm(reps, || {
         let config = Config {
             cell_size_m: case.cell_m,
             min_points: case.min_points,
@@ -264,7 +281,7 @@ fn grid_case(dir: &Path, case: &GridCase, n: usize, reps: usize) -> Result<Value
     // what this misses of `threads`× is the machine's (shared caches, memory, clocks).
     let mut own_cells = vec![vec![Welford::EMPTY; cells_n]; threads];
     let mut own_ri = vec![vec![0.0_f32; cells_n]; threads];
-    let t_split = best_of(reps, || {
+    let t_split = best_of_warm(reps, || {
         std::thread::scope(|s| {
             let parts = own_cells.iter_mut().zip(own_ri.iter_mut()).enumerate();
             for (t, (cells, ri)) in parts {
