@@ -20,11 +20,12 @@ use core::cell::RefCell;
 use ri_core::grid::INGEST_BLOCK;
 use ri_core::PushBlock;
 
-/// Grids of at least this many cells take the late push (the `ri` crate's wide
-/// paths choose per call): 1 MiB of 16-byte cells, half a core's L2 on the machines
-/// measured. Below it the cells stay in cache and holding a block back would only
-/// cost its copy.
-pub(crate) const AHEAD_MIN_CELLS: usize = 1 << 16;
+/// Grids of more cells than this take the late push (the `ri` crate's wide
+/// paths choose per call): 1 MiB of 16-byte cells, half a core's L2 on the Xeon
+/// measured in earlier sessions, all of it on the EPYC of session 8 (the same size
+/// that picks the AVX-512 update's sixteen lanes). Below it the cells stay in cache
+/// and holding a block back would only cost its copy.
+pub(crate) const AHEAD_ABOVE_CELLS: usize = 1 << 16;
 
 /// A block held back: its first `n` points.
 struct Held {
@@ -126,8 +127,8 @@ impl<A, P: PushBlock<A>> PushBlock<A> for &Ahead<P> {
         y_m: &[f32],
         z_m: &[f32],
     ) -> (u64, u64) {
-        // Nothing else borrows it (the ingest calls one method at a time), so this
-        // always succeeds; were it not to, pushing at once is still right.
+        // Always succeeds: the ingest calls one method at a time, and nothing else
+        // sees `held`.
         let Ok(mut held) = self.held.try_borrow_mut() else {
             return self.inner.push_block(cells, slots, x_m, y_m, z_m);
         };

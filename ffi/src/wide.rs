@@ -144,7 +144,7 @@ unsafe fn run_avx512<J: Job>(job: J) -> J::Out {
 }
 
 #[cfg(all(feature = "std", target_arch = "x86_64", not(miri)))]
-use crate::ahead::{Ahead, AHEAD_MIN_CELLS};
+use crate::ahead::{Ahead, AHEAD_ABOVE_CELLS};
 
 /// `$run`, an expression that ingests with the cell update `$push` (a variable it
 /// names), on a grid of `$cells` cells: with `$push` one block late ([`Ahead`]) where
@@ -154,7 +154,7 @@ use crate::ahead::{Ahead, AHEAD_MIN_CELLS};
 #[cfg(all(feature = "std", target_arch = "x86_64", not(miri)))]
 macro_rules! now_or_late {
     ($cells:expr, $push:ident => $run:expr) => {{
-        if $cells >= AHEAD_MIN_CELLS {
+        if $cells > AHEAD_ABOVE_CELLS {
             let late = Ahead::new($push);
             let $push = &late;
             $run
@@ -902,7 +902,7 @@ pub(crate) mod tests {
         // ri::push_blocks against ri-core's block update, block by block: the same
         // cells bit for bit and the same counts, with codes, repeats (a few: the
         // scattered code; many: runs) and a non-finite elevation.
-        // 300 cells, and 70 000 (past `AHEAD_MIN_CELLS`: the update one block late).
+        // 300 cells, and 70 000 (past `AHEAD_ABOVE_CELLS`: the update one block late).
         for cells_n in [300, 70_000] {
             update_alone_is_the_portable_block_update(cells_n);
         }
