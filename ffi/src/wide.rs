@@ -147,8 +147,8 @@ unsafe fn run_avx512<J: Job>(job: J) -> J::Out {
 use crate::ahead::{Ahead, AHEAD_ABOVE_CELLS};
 
 /// `$run`, an expression that ingests with the cell update `$push` (a variable it
-/// names), on a grid of `$cells` cells: with `$push` one block late ([`Ahead`]) where
-/// the grid is past the cache, as it is elsewhere. Chosen once per call, each branch
+/// names), on a grid of `$cells` cells: past the cache with `$push` wrapped to push
+/// one block late ([`Ahead`]), otherwise with `$push` as it is. Chosen once per call, each branch
 /// its own copy of the ingest loop, so that a grid in cache runs exactly the plain
 /// update's code (choosing per block instead cost the small grid about 9 %).
 #[cfg(all(feature = "std", target_arch = "x86_64", not(miri)))]
